@@ -1,0 +1,31 @@
+# The two commands of the quick start: `make run` and `make test`. Both create .venv on first use.
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: run test lint bench screenshot clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	@touch $(STAMP)
+
+run: $(STAMP)
+	$(BIN)/telesim-gui
+
+test: $(STAMP)
+	QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q
+	$(BIN)/lint-imports --no-cache
+	$(BIN)/ruff check .
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/lint-imports --no-cache
+
+# Regenerates the README's screenshot under a real X server (needs Debian's xvfb).
+screenshot: $(STAMP)
+	xvfb-run -a -s "-screen 0 1280x800x24" $(BIN)/telesim-gui --screenshot resources/screenshots/main-window.png
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

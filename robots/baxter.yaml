@@ -1,0 +1,62 @@
+# Rethink Baxter, right arm by default (select the left one as `baxter:left`), with its electric
+# parallel gripper, as in the TELESIM study (Valve Index controller; the trigger closes the gripper).
+# Figures from shared/specs/robots.md; every number here is a setting an experimenter may change.
+schema_version: 1
+name: baxter
+description: Rethink Robotics Baxter, right arm, electric parallel gripper (TELESIM study)
+model:
+  urdf: example-robot-data:robots/baxter_description/urdf/baxter.urdf
+  base: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+arm:
+  base_link: base
+  tcp_link: right_gripper   # the fingertip centre; +z is the approach axis
+  tcp_offset: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  # 1.5 rad/s shoulder and elbow, 4.0 rad/s wrist are Baxter's limits; the original policy
+  # capped every joint at 1.5 rad/s.
+  joints:
+    - {name: right_s0, lower: -1.7016, upper: 1.7016, velocity: 1.5, acceleration: 4.0}
+    - {name: right_s1, lower: -2.147, upper: 1.047, velocity: 1.5, acceleration: 4.0}
+    - {name: right_e0, lower: -3.0541, upper: 3.0541, velocity: 1.5, acceleration: 4.0}
+    - {name: right_e1, lower: -0.05, upper: 2.618, velocity: 1.5, acceleration: 4.0}
+    - {name: right_w0, lower: -3.059, upper: 3.059, velocity: 1.5, acceleration: 6.0}
+    - {name: right_w1, lower: -1.5707, upper: 2.094, velocity: 1.5, acceleration: 6.0}
+    - {name: right_w2, lower: -3.059, upper: 3.059, velocity: 1.5, acceleration: 6.0}
+  home: [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]
+gripper:
+  kind: baxter_electric
+  # Each finger travels 20.8 mm; the right finger mirrors the left (a <mimic> PyBullet ignores).
+  joints:
+    - {name: r_gripper_l_finger_joint, open: 0.020833, closed: 0.0, finger: left}
+    - {name: r_gripper_r_finger_joint, open: -0.020833, closed: 0.0, finger: right}
+  command_min: 0.0
+  command_max: 100.0
+  command_unit: "%"
+  force_limit_pct: 40.0
+  velocity_pct: 50.0
+  holding_force_pct: 30.0
+  dead_zone_pct: 5.0
+safety:
+  joint_margin: 0.05
+  speed_scale: 1.0
+  planes:
+    - {name: table, point: [0.0, 0.0, -0.24], normal: [0.0, 0.0, 1.0], slow_band: 0.03}
+  workspace: {min: [0.2, -0.9, -0.24], max: [1.2, 0.5, 0.6]}
+  collision_world: {include_table: true, obstacles: []}
+controller_mapping:
+  axes: [-z, -x, y]
+  rotation: [0.0, 0.0, 0.0, 1.0]
+  origin: headset
+  origin_offset: [0.0, 0.25, 0.0]
+  scale: 1.0
+input_filter: {enabled: true, min_cutoff: 1.0, beta: 0.5, d_cutoff: 1.0}
+task:
+  table: {center: [0.58, -0.04, -0.26], size: [0.44, 0.8, 0.04]}
+  cube_size: 0.05
+  cube_mass: 0.03
+  cubes:
+    - {name: front, xy: [0.75, -0.3]}
+    - {name: left, xy: [0.6, -0.1]}
+    - {name: right, xy: [0.6, -0.4]}
+  target:
+    xy: [0.55, -0.25]
+    margin: 0.02

@@ -1,0 +1,65 @@
+# UR3 with a Yale OpenHand T42 gripper, as in the TELESIM study (SenseGlove + HTC Vive tracker).
+# Figures from shared/specs/robots.md; every number here is a setting an experimenter may change.
+schema_version: 1
+name: ur3_t42
+description: Universal Robots UR3 with a Yale OpenHand T42 two-finger gripper (TELESIM study)
+model:
+  urdf: example-robot-data:robots/ur_description/urdf/ur3_robot.urdf
+  base: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  attachments:
+    - urdf: resources:t42/t42.urdf
+      parent_link: tool0
+      mount: {xyz: [0.0, 0.0, 0.105], rpy: [0.0, 1.57, -0.863]}
+arm:
+  base_link: base_link
+  tcp_link: t42_tcp   # 0.12 m from the gripper base along its -x; +z is the approach axis
+  tcp_offset: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  # Narrowed for the lab's safety; 2.15 rad/s was the original motion policy's cap.
+  joints:
+    - {name: shoulder_pan_joint, lower: -3.8, upper: 1.57, velocity: 2.15, acceleration: 8.0}
+    - {name: shoulder_lift_joint, lower: -2.6, upper: -0.79, velocity: 2.15, acceleration: 8.0}
+    - {name: elbow_joint, lower: -2.2, upper: 3.14159, velocity: 2.15, acceleration: 8.0}
+    - {name: wrist_1_joint, lower: -1.92, upper: -0.44, velocity: 2.15, acceleration: 10.0}
+    - {name: wrist_2_joint, lower: -2.618, upper: 2.618, velocity: 2.15, acceleration: 10.0}
+    - {name: wrist_3_joint, lower: -4.1, upper: 4.1, velocity: 2.15, acceleration: 10.0}
+  home: [-1.57, -1.57, -1.57, -1.57, 1.57, 2.35]
+gripper:
+  kind: t42
+  # One command per finger in degrees (0 open ... 115 closed), as the firmware takes it; the
+  # twin spreads a finger's angle over its proximal and distal joints like the tendon does.
+  joints:
+    - {name: t42_left_proximal_joint, open: 0.0, closed: 1.2, finger: left}
+    - {name: t42_left_distal_joint, open: 0.0, closed: 0.8, finger: left}
+    - {name: t42_right_proximal_joint, open: 0.0, closed: 1.2, finger: right}
+    - {name: t42_right_distal_joint, open: 0.0, closed: 0.8, finger: right}
+  command_min: 0.0
+  command_max: 115.0
+  command_unit: deg
+  force_limit_pct: 30.0
+  offsets: {left: 20.0, right: 10.0}
+safety:
+  joint_margin: 0.05
+  speed_scale: 1.0
+  planes:
+    - {name: table, point: [0.0, 0.0, -0.04], normal: [0.0, 0.0, 1.0], slow_band: 0.03}
+    - {name: behind the base, point: [0.0, -0.15, 0.0], normal: [0.0, 1.0, 0.0], slow_band: 0.05}
+  workspace: {min: [-0.55, -0.15, -0.04], max: [0.55, 0.65, 0.6]}
+  collision_world: {include_table: true, obstacles: []}
+controller_mapping:
+  axes: [x, -z, y]
+  rotation: [0.0, 0.0, 0.0, 1.0]
+  origin: headset
+  origin_offset: [0.0, 0.25, 0.0]
+  scale: 1.0
+input_filter: {enabled: true, min_cutoff: 1.0, beta: 0.5, d_cutoff: 1.0}
+task:
+  table: {center: [0.0, 0.25, -0.08], size: [1.49, 0.8, 0.08]}
+  cube_size: 0.05
+  cube_mass: 0.03
+  cubes:
+    - {name: front, xy: [0.0, 0.45]}
+    - {name: left, xy: [-0.3, 0.25]}
+    - {name: right, xy: [0.3, 0.25]}
+  target:
+    xy: [0.0, 0.25]
+    margin: 0.02

@@ -1,0 +1,3 @@
+from telesim_gui.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,114 @@
+"""From a YAML file to a validated RobotProfile, or a list of Problems: never a traceback."""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import typing
+from pathlib import Path
+
+from pydantic import BaseModel, ValidationError
+
+from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
+from telesim_gui.core.config.profile import RobotProfile
+from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
+
+
+def deep_merge(base: dict, overlay: dict) -> dict:
+    """A variant's overlay: mappings merge key by key, anything else (lists too) replaces."""
+    merged = copy.deepcopy(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = deep_merge(merged[key], value)
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def _sub_model(model: type[BaseModel] | None, key) -> type[BaseModel] | None:
+    """The model class found at one more step of an error location, for 'did you mean' hints."""
+    if model is None or not isinstance(key, str) or key not in model.model_fields:
+        return None
+    annotation = model.model_fields[key].annotation
+    stack = [annotation]
+    while stack:
+        tp = stack.pop()
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            return tp
+        stack.extend(typing.get_args(tp))
+    return None
+
+
+def _field_path(loc: tuple, raw) -> tuple[str, type[BaseModel] | None]:
+    """('arm', 'joints', 2, 'lower') → 'arm.joints[2] (elbow_joint).lower', and the parent model."""
+    text, node, model = "", raw, RobotProfile
+    parent_model = None
+    for key in loc:
+        parent_model = model
+        if isinstance(key, int):
+            text += f"[{key}]"
+            node = node[key] if isinstance(node, list) and key < len(node) else None
+            if isinstance(node, dict) and isinstance(node.get("name"), str):
+                text += f" ({node['name']})"
+        else:
+            text += f".{key}" if text else str(key)
+            node = node.get(key) if isinstance(node, dict) else None
+            model = _sub_model(model, key) if model is not None else None
+    return text, parent_model
+
+
+def _message(err: dict, parent_model: type[BaseModel] | None, loc: tuple) -> str:
+    kind = err["type"]
+    if kind == "extra_forbidden":
+        known = list(parent_model.model_fields) if parent_model else []
+        close = difflib.get_close_matches(str(loc[-1]), known, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else (f" (known keys: {', '.join(known)})" if known else "")
+        return f"unknown key{hint}"
+    if kind == "missing":
+        return "is required but missing"
+    msg = err["msg"].removeprefix("Value error, ").removeprefix("Assertion failed, ")
+    if kind not in ("value_error", "assertion_error") and "input" in err:
+        shown = repr(err["input"])
+        msg += f" (got {shown if len(shown) < 60 else shown[:57] + '...'})"
+    return msg
+
+
+def problems_from_validation(exc: ValidationError, raw, file: str) -> list[Problem]:
+    problems = []
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        # pydantic reports tuple members by position; drop its internal union tags.
+        loc = tuple(k for k in loc if not (isinstance(k, str) and k.startswith("function-")))
+        field, parent_model = _field_path(loc, raw)
+        problems.append(Problem(file, field, _message(err, parent_model, loc)))
+    return problems
+
+
+def parse_profile(path: Path, variant: str | None = None) -> RobotProfile:
+    """Read and validate one profile file (structure only). Raises ProfileInvalid."""
+    file = display_path(path)
+    if not Path(path).is_file():
+        raise ProfileInvalid([Problem(file, "", "file not found")])
+    try:
+        raw = read_yaml(path)
+    except YamlSyntaxError as exc:
+        where = f"line {exc.line}" if exc.line else ""
+        raise ProfileInvalid([Problem(file, where, str(exc))]) from None
+    except OSError as exc:
+        raise ProfileInvalid([Problem(file, "", f"cannot be read ({exc.strerror})")]) from None
+    if not isinstance(raw, dict):
+        raise ProfileInvalid([Problem(file, "", "must be a YAML mapping of profile sections")])
+    if variant is not None:
+        variants = raw.get("variants") or {}
+        if not isinstance(variants, dict) or variant not in variants:
+            known = ", ".join(variants) if isinstance(variants, dict) and variants else "none"
+            raise ProfileInvalid([Problem(file, "variants", f"no variant '{variant}' (known: {known})")])
+        overlay = variants[variant]
+        if not isinstance(overlay, dict):
+            raise ProfileInvalid([Problem(file, f"variants.{variant}", "must be a mapping")])
+        raw = deep_merge(raw, overlay)
+        file = f"{file} [variant {variant}]"
+    try:
+        return RobotProfile.model_validate(raw)
+    except ValidationError as exc:
+        raise ProfileInvalid(problems_from_validation(exc, raw, file)) from None

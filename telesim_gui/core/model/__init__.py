@@ -1,0 +1,1 @@
+"""Robot models: reading URDF files and assembling the file the twin loads."""

@@ -1,0 +1,116 @@
+"""Forward kinematics of the TCP and a damped-least-squares IK on the twin's robot.
+
+PyBullet's own calculateInverseKinematics targets a link frame, ignores the profile's TCP offset
+and treats joint limits loosely; damped least squares on calculateJacobian keeps the TCP offset
+exact, clamps to the profile's limits every step and stays finite near singularities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from telesim_gui.core.twin.transforms import quat_from_rpy, quat_multiply, quat_to_matrix, rotation_error
+from telesim_gui.core.twin.world import TwinWorld
+
+DOWN = np.array([0.0, 0.0, -1.0])
+
+
+@dataclass
+class IkResult:
+    q: np.ndarray
+    position_error: float  # m
+    angle_error: float  # rad, of whatever orientation was asked (full, or the approach axis)
+    iterations: int
+
+
+class ArmKinematics:
+    def __init__(self, world: TwinWorld, margin: float | None = None):
+        self.world = world
+        self.cid = world.cid
+        arm = world.profile.arm
+        margin = world.profile.safety.joint_margin if margin is None else margin
+        self.lower = np.array([j.lower for j in arm.joints]) + margin
+        self.upper = np.array([j.upper for j in arm.joints]) - margin
+        # A margin wider than a joint's range leaves nothing; fall back to the range's middle.
+        bad = self.lower > self.upper
+        mid = (np.array([j.lower for j in arm.joints]) + np.array([j.upper for j in arm.joints])) / 2
+        self.lower[bad] = self.upper[bad] = mid[bad]
+        self.home = np.clip(np.array(arm.home), self.lower, self.upper)
+        self.tcp_index = world.link_index[arm.tcp_link]
+        self.offset = np.array(arm.tcp_offset.xyz)
+        self.offset_q = quat_from_rpy(arm.tcp_offset.rpy)
+        self.dof_order = world.movable
+        self.arm_columns = [self.dof_order.index(n) for n in arm.joint_names]
+
+    def _set(self, q) -> None:
+        self.world.set_arm(q)
+
+    def tcp_pose(self, q=None) -> tuple[np.ndarray, np.ndarray]:
+        if q is not None:
+            self._set(q)
+        link_pos, link_q = self.world.link_pose(self.world.profile.arm.tcp_link)
+        pos = link_pos + quat_to_matrix(link_q) @ self.offset
+        return pos, quat_multiply(link_q, self.offset_q)
+
+    def jacobian(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(linear 3×n, angular 3×n, tcp position, tcp quaternion) at q."""
+        self._set(q)
+        state = p.getLinkState(self.world.robot, self.tcp_index, computeForwardKinematics=True, physicsClientId=self.cid)
+        com_pos, com_q, link_pos, link_q = map(np.array, (state[0], state[1], state[4], state[5]))
+        tcp = link_pos + quat_to_matrix(link_q) @ self.offset
+        # calculateJacobian wants the point in the link's centre-of-mass frame.
+        local = quat_to_matrix(com_q).T @ (tcp - com_pos)
+        joint_states = p.getJointStates(self.world.robot, [self.world.joint_index[n] for n in self.dof_order],
+                                        physicsClientId=self.cid)
+        positions = [s[0] for s in joint_states]
+        zeros = [0.0] * len(positions)
+        lin, ang = p.calculateJacobian(self.world.robot, self.tcp_index, local.tolist(), positions, zeros, zeros,
+                                       physicsClientId=self.cid)
+        cols = self.arm_columns
+        return np.array(lin)[:, cols], np.array(ang)[:, cols], tcp, quat_multiply(link_q, self.offset_q)
+
+    def solve(self, position, orientation=None, *, approach=None, seed=None, iterations: int = 150,
+              damping: float = 0.05, tol: float = 1e-4) -> IkResult:
+        """TCP to `position` with either a full `orientation` (quaternion) or only its +z `approach`
+        axis pointed along a direction (yaw free), or position alone."""
+        q = np.clip(np.array(self.home if seed is None else seed, dtype=float), self.lower, self.upper)
+        target = np.asarray(position, dtype=float)
+        pos_err = ang_err = np.inf
+        for it in range(1, iterations + 1):
+            jl, ja, pos, quat = self.jacobian(q)
+            e_pos = target - pos
+            rows, errs = [jl], [e_pos]
+            if orientation is not None:
+                e_rot = rotation_error(quat, orientation)
+                rows.append(ja * 0.3)
+                errs.append(e_rot * 0.3)
+                ang_err = float(np.linalg.norm(e_rot))
+            elif approach is not None:
+                z = quat_to_matrix(quat)[:, 2]
+                axis = np.cross(z, approach)
+                ang_err = float(np.arctan2(np.linalg.norm(axis), np.dot(z, approach)))
+                rows.append(ja * 0.3)
+                errs.append(axis * 0.3)
+            else:
+                ang_err = 0.0
+            pos_err = float(np.linalg.norm(e_pos))
+            if pos_err < tol and ang_err < 10 * tol:
+                return IkResult(q, pos_err, ang_err, it)
+            J = np.vstack(rows)
+            e = np.concatenate(errs)
+            step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(J.shape[0]), e)
+            norm = np.linalg.norm(step)
+            if norm > 0.3:
+                step *= 0.3 / norm
+            q = np.clip(q + step, self.lower, self.upper)
+        jl, ja, pos, quat = self.jacobian(q)
+        pos_err = float(np.linalg.norm(target - pos))
+        if orientation is not None:
+            ang_err = float(np.linalg.norm(rotation_error(quat, orientation)))
+        elif approach is not None:
+            z = quat_to_matrix(quat)[:, 2]
+            ang_err = float(np.arccos(np.clip(np.dot(z, approach), -1, 1)))
+        return IkResult(q, pos_err, ang_err, iterations)

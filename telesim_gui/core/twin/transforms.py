@@ -1,0 +1,60 @@
+"""Rigid-transform helpers on numpy, quaternions as PyBullet writes them (x, y, z, w)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def quat_from_rpy(rpy) -> np.ndarray:
+    """URDF convention: fixed-axis roll about x, then pitch about y, then yaw about z."""
+    r, p, y = (float(v) / 2 for v in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ])
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def quat_multiply(a, b) -> np.ndarray:
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return np.array([
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ])
+
+
+def quat_conjugate(q) -> np.ndarray:
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def rotation_error(current, target) -> np.ndarray:
+    """Axis-angle vector (rad) that rotates `current` onto `target`, in the world frame."""
+    dq = quat_multiply(target, quat_conjugate(current))
+    if dq[3] < 0:
+        dq = -dq
+    s = np.linalg.norm(dq[:3])
+    if s < 1e-12:
+        return np.zeros(3)
+    return dq[:3] / s * 2.0 * np.arctan2(s, dq[3])
+
+
+def angle_between(q1, q2) -> float:
+    return float(np.linalg.norm(rotation_error(q1, q2)))
+
+
+def quat_about_z(yaw: float) -> np.ndarray:
+    return np.array([0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)])
