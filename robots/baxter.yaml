@@ -51,12 +51,46 @@ controller_mapping:
 input_filter: {enabled: true, min_cutoff: 1.0, beta: 0.5, d_cutoff: 1.0}
 task:
   table: {center: [0.58, -0.04, -0.26], size: [0.44, 0.8, 0.04]}
-  cube_size: 0.05
+  # Measured in the twin: the open fingers of this URDF's gripper are 46.2 mm apart, so a 5 cm
+  # cube does not fit; 4 cm leaves 3 mm either side (`telesim-gui robot check baxter`).
+  cube_size: 0.04
   cube_mass: 0.03
+  # The right arm reaches the table's far left corner only with the gripper tilted: the front
+  # cube sits at that limit; the side cubes are about 0.62 m from the shoulder, the target 0.5 m.
   cubes:
-    - {name: front, xy: [0.75, -0.3]}
-    - {name: left, xy: [0.6, -0.1]}
-    - {name: right, xy: [0.6, -0.4]}
+    - {name: front, xy: [0.76, 0.12]}
+    - {name: left, xy: [0.39, 0.27]}
+    - {name: right, xy: [0.68, -0.27]}
   target:
-    xy: [0.55, -0.25]
+    xy: [0.50, -0.02]
     margin: 0.02
+# `baxter:left` drives the left arm: the same robot mirrored across its x-z plane.
+variants:
+  left:
+    description: Rethink Robotics Baxter, left arm, electric parallel gripper
+    arm:
+      tcp_link: left_gripper
+      joints:
+        - {name: left_s0, lower: -1.7016, upper: 1.7016, velocity: 1.5, acceleration: 4.0}
+        - {name: left_s1, lower: -2.147, upper: 1.047, velocity: 1.5, acceleration: 4.0}
+        - {name: left_e0, lower: -3.0541, upper: 3.0541, velocity: 1.5, acceleration: 4.0}
+        - {name: left_e1, lower: -0.05, upper: 2.618, velocity: 1.5, acceleration: 4.0}
+        - {name: left_w0, lower: -3.059, upper: 3.059, velocity: 1.5, acceleration: 6.0}
+        - {name: left_w1, lower: -1.5707, upper: 2.094, velocity: 1.5, acceleration: 6.0}
+        - {name: left_w2, lower: -3.059, upper: 3.059, velocity: 1.5, acceleration: 6.0}
+      home: [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0]
+    gripper:
+      joints:
+        - {name: l_gripper_l_finger_joint, open: 0.020833, closed: 0.0, finger: left}
+        - {name: l_gripper_r_finger_joint, open: -0.020833, closed: 0.0, finger: right}
+    safety:
+      workspace: {min: [0.2, -0.5, -0.24], max: [1.2, 0.9, 0.6]}
+    task:
+      table: {center: [0.58, 0.04, -0.26], size: [0.44, 0.8, 0.04]}
+      cubes:
+        - {name: front, xy: [0.76, -0.12]}
+        - {name: left, xy: [0.68, 0.27]}
+        - {name: right, xy: [0.39, -0.27]}
+      target:
+        xy: [0.50, 0.02]
+        margin: 0.02

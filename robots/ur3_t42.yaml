@@ -56,10 +56,13 @@ task:
   table: {center: [0.0, 0.25, -0.08], size: [1.49, 0.8, 0.08]}
   cube_size: 0.05
   cube_mass: 0.03
+  # Laid out by the twin's IK (`telesim_gui.core.onboarding.layout`): with the gripper pointing
+  # straight down the UR3 + T42 reaches 0.514 m at cube height, so the front cube sits just past
+  # that (the user must tilt the gripper), the side cubes and the target well inside it.
   cubes:
-    - {name: front, xy: [0.0, 0.45]}
-    - {name: left, xy: [-0.3, 0.25]}
-    - {name: right, xy: [0.3, 0.25]}
+    - {name: front, xy: [0.0, 0.54]}
+    - {name: left, xy: [-0.335, 0.28]}
+    - {name: right, xy: [0.335, 0.28]}
   target:
-    xy: [0.0, 0.25]
+    xy: [0.0, 0.31]
     margin: 0.02

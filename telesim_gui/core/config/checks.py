@@ -106,6 +106,7 @@ def check_against_model(profile: RobotProfile, profile_path: Path, file: str) ->
     extra = len(assembled.missing_meshes) - MAX_MESH_LINES
     if extra > 0:
         problems.append(Problem(file, "model.urdf", f"and {extra} more missing mesh files"))
+    problems += [Problem(file, field, msg) for field, msg in profile.task.off_table()]
     if assembled.model is not None:
         problems += _joint_checks(profile, assembled.model, file)
         problems += _gripper_checks(profile, assembled.model, file)

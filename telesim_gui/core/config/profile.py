@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from telesim_gui.core.config.gripper import Gripper
 from telesim_gui.core.config.safety import Safety
@@ -67,14 +67,18 @@ class Arm(Section):
             raise ValueError(f"joint names must be unique (repeated: {', '.join(dupes)})")
         return joints
 
-    @model_validator(mode="after")
-    def _home_fits(self) -> Arm:
-        if len(self.home) != len(self.joints):
-            raise ValueError(f"home has {len(self.home)} values for {len(self.joints)} joints")
-        for joint, q in zip(self.joints, self.home, strict=True):
+    @field_validator("home")
+    @classmethod
+    def _home_fits(cls, home: list[float], info: ValidationInfo) -> list[float]:
+        joints = info.data.get("joints")
+        if joints is None:  # the joints themselves are invalid: that error is already reported
+            return home
+        if len(home) != len(joints):
+            raise ValueError(f"has {len(home)} values for {len(joints)} joints")
+        for joint, q in zip(joints, home, strict=True):
             if not joint.lower <= q <= joint.upper:
-                raise ValueError(f"home value {q} of {joint.name} is outside its limits [{joint.lower}, {joint.upper}]")
-        return self
+                raise ValueError(f"value {q} of {joint.name} is outside its limits [{joint.lower}, {joint.upper}]")
+        return home
 
     @property
     def joint_names(self) -> list[str]:

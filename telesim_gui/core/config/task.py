@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, field_validator
 
 from telesim_gui.core.config.types import Positive, Real, Section, Vec2, Vec3
 
@@ -45,19 +45,21 @@ class TaskLayout(Section):
             raise ValueError(f"cube names must be unique (repeated: {', '.join(dupes)})")
         return cubes
 
-    @model_validator(mode="after")
-    def _on_table(self) -> TaskLayout:
+    def off_table(self) -> list[tuple[str, str]]:
+        """(field, message) for each cube or target not resting fully on the table top."""
         cx, cy, _ = self.table.center
         hx, hy = self.table.size[0] / 2, self.table.size[1] / 2
+        out = []
         half = self.cube_size / 2
-        for cube in self.cubes:
+        for i, cube in enumerate(self.cubes):
             x, y = cube.xy
             if abs(x - cx) > hx - half or abs(y - cy) > hy - half:
-                raise ValueError(f"cube '{cube.name}' at {cube.xy} is not on the table")
+                out.append((f"task.cubes[{i}] ({cube.name}).xy", f"{list(cube.xy)} is not on the table"))
+        half = self.target_size / 2
         x, y = self.target.xy
-        if abs(x - cx) > hx or abs(y - cy) > hy:
-            raise ValueError(f"the target at {self.target.xy} is not on the table")
-        return self
+        if abs(x - cx) > hx - half or abs(y - cy) > hy - half:
+            out.append(("task.target.xy", f"{list(self.target.xy)} is not on the table"))
+        return out
 
     @property
     def target_size(self) -> float:

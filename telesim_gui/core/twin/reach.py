@@ -51,7 +51,7 @@ def reach_spot(kin: ArmKinematics, name: str, position, *, seeds: int = 6) -> Sp
 def task_spots(profile) -> list[tuple[str, tuple[float, float, float]]]:
     """Where the TCP must go: each cube's centre, a cube on the target, and the third on the tower."""
     task = profile.task
-    spots = [(f"task.cubes ({c.name})", task.cube_position(c)) for c in task.cubes]
+    spots = [(f"task.cubes[{i}] ({c.name})", task.cube_position(c)) for i, c in enumerate(task.cubes)]
     tx, ty = task.target.xy
     base_z = task.table.top_z + task.cube_size / 2
     spots.append(("task.target", (tx, ty, base_z)))

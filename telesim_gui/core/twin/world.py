@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
+from telesim_gui.core.twin.bullet import p, quiet
 
 from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.twin.transforms import quat_about_z, quat_from_rpy
@@ -36,14 +36,15 @@ class TwinWorld:
         self.cid = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         base = profile.model.base
-        self.robot = p.loadURDF(
-            str(urdf_path),
-            basePosition=base.xyz,
-            baseOrientation=quat_from_rpy(base.rpy).tolist(),
-            useFixedBase=True,
-            flags=p.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self.cid,
-        )
+        with quiet():  # links without <inertial> make PyBullet print a warning per link
+            self.robot = p.loadURDF(
+                str(urdf_path),
+                basePosition=base.xyz,
+                baseOrientation=quat_from_rpy(base.rpy).tolist(),
+                useFixedBase=True,
+                flags=p.URDF_USE_INERTIA_FROM_FILE,
+                physicsClientId=self.cid,
+            )
         self.joint_index: dict[str, int] = {}
         self.link_index: dict[str, int] = {p.getBodyInfo(self.robot, physicsClientId=self.cid)[0].decode(): -1}
         self.movable: list[str] = []

@@ -1,0 +1,126 @@
+"""The `telesim-gui` command line (shared/specs/interfaces.md).
+
+Exit status: 0 success, 1 a failure while running, 2 bad input — one line per problem on
+stderr, naming the file and the field, and never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from telesim_gui import __version__
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="telesim-gui", description="Teleoperate a robot arm through its digital twin.")
+    parser.add_argument("--version", action="version", version=f"telesim-gui {__version__}")
+    parser.add_argument("--robot", default=None, help="profile name (ur3_t42, baxter, baxter:left) or YAML file")
+    parser.add_argument("--renderer", choices=("auto", "egl", "tiny"), default="auto",
+                        help="twin renderer: EGL plugin when it loads (auto), or force one")
+    parser.add_argument("--screenshot", type=Path, metavar="PNG",
+                        help="open the window, save a screenshot once the twin is drawn, and exit")
+    parser.add_argument("--quit-after", type=float, metavar="S", help="close the window after S seconds")
+    sub = parser.add_subparsers(dest="command")
+
+    sub.add_parser("robots", help="list robot profiles")
+    robot = sub.add_parser("robot", help="check or create a robot profile")
+    robot_sub = robot.add_subparsers(dest="robot_command", required=True)
+    check = robot_sub.add_parser("check", help="validate a profile and report what the arm can reach")
+    check.add_argument("ref", metavar="NAME|FILE")
+    check.add_argument("--json", action="store_true")
+    new = robot_sub.add_parser("new", help="draft a working profile for a fixed-base arm URDF")
+    new.add_argument("--urdf", required=True, type=Path)
+    new.add_argument("--tcp-link", required=True)
+    new.add_argument("--base-link")
+    new.add_argument("--name")
+    new.add_argument("--out", type=Path, help="where to write it (default: your user profile folder)")
+    return parser
+
+
+def _bad(lines) -> int:
+    for line in lines:
+        print(line, file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def cmd_robots(_args) -> int:
+    from telesim_gui.core.config.loader import parse_profile
+    from telesim_gui.core.config.problems import ProfileInvalid
+    from telesim_gui.core.config.registry import list_profiles
+
+    rows = []
+    for entry in list_profiles():
+        for variant in (None, *entry.variants):
+            label = entry.name if variant is None else f"{entry.name}:{variant}"
+            try:
+                prof = parse_profile(entry.path, variant)
+                dof, model = str(prof.dof), prof.model.urdf
+            except ProfileInvalid as exc:
+                dof, model = "-", f"invalid: {len(exc.problems)} problem(s), see `telesim-gui robot check {label}`"
+            origin = entry.origin + (" (overrides built-in)" if entry.shadows_builtin else "")
+            rows.append((label, dof, model, f"{entry.path} [{origin}]"))
+    header = ("NAME", "DOF", "MODEL", "FILE")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(3)]
+    for row in [header, *rows]:
+        print(f"{row[0]:{widths[0]}}  {row[1]:{widths[1]}}  {row[2]:{widths[2]}}  {row[3]}")
+    return EXIT_OK
+
+
+def cmd_robot_check(args) -> int:
+    from telesim_gui.core.onboarding.check import check_profile, format_report
+
+    report = check_profile(args.ref)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2))
+    if not report.valid:
+        return _bad(report.problems)
+    if not args.json:
+        print(format_report(report))
+    return EXIT_OK
+
+
+def cmd_robot_new(args) -> int:
+    from telesim_gui.core import paths
+    from telesim_gui.core.config.problems import ProfileInvalid
+    from telesim_gui.core.config.yaml_io import dump_yaml
+    from telesim_gui.core.onboarding.new_profile import new_profile
+
+    try:
+        draft = new_profile(args.urdf.expanduser(), args.tcp_link, args.base_link, args.name)
+    except ProfileInvalid as exc:
+        return _bad(str(p) for p in exc.problems)
+    except ValueError as exc:
+        return _bad([f"{args.urdf}: {exc}"])
+    out = args.out or paths.user_robots_dir() / f"{draft['name']}.yaml"
+    header = (f"# Drafted by telesim-gui {__version__} from {args.urdf.name}; check it with\n"
+              f"#   telesim-gui robot check {out}\n")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(dump_yaml(draft, header), encoding="utf-8")
+    except OSError as exc:
+        return _bad([f"{out}: cannot be written ({exc.strerror})"])
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
+def cmd_gui(args) -> int:
+    from telesim_gui.ui.app import run_gui
+
+    return run_gui(robot=args.robot, renderer=args.renderer, screenshot=args.screenshot, quit_after=args.quit_after)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "robots":
+            return cmd_robots(args)
+        if args.command == "robot":
+            return cmd_robot_check(args) if args.robot_command == "check" else cmd_robot_new(args)
+        return cmd_gui(args)
+    except KeyboardInterrupt:
+        return EXIT_FAILURE

@@ -1,0 +1,35 @@
+"""The twin as the rest of the app sees it: one world for the profile, and its state as it changes.
+
+The control side owns this copy; the renderer process mirrors `state_changed` into its own.
+"""
+
+from __future__ import annotations
+
+from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.events import Emitter
+from telesim_gui.core.twin.world import TwinState, TwinWorld
+
+
+class TwinSession:
+    def __init__(self, loaded: LoadedProfile):
+        self.loaded = loaded
+        self.world = TwinWorld(loaded.profile, loaded.urdf_path)
+        self.state_changed: Emitter[TwinState] = Emitter()
+
+    @property
+    def profile(self):
+        return self.loaded.profile
+
+    def state(self) -> TwinState:
+        return self.world.state()
+
+    def reset_cubes(self) -> None:
+        self.world.reset_cubes()
+        self.state_changed.emit(self.world.state())
+
+    def go_home(self) -> None:
+        self.world.set_arm(self.profile.arm.home)
+        self.state_changed.emit(self.world.state())
+
+    def close(self) -> None:
+        self.world.close()

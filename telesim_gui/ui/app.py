@@ -1,0 +1,66 @@
+"""Start the GUI: the QApplication, the main window, and the screenshot mode used for the docs."""
+
+from __future__ import annotations
+
+import signal
+import sys
+from pathlib import Path
+
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import QApplication
+
+from telesim_gui import __version__
+from telesim_gui.ui.main_window import MainWindow
+
+SCREENSHOT_TIMEOUT_S = 90
+
+
+def _screenshot_when_drawn(app: QApplication, window: MainWindow, path: Path, result: dict) -> None:
+    waited = {"ms": 0}
+
+    def attempt():
+        waited["ms"] += 200
+        drawn = window.twin_view.painted_frames >= 5 or bool(window.problems)
+        if not drawn and waited["ms"] < SCREENSHOT_TIMEOUT_S * 1000:
+            QTimer.singleShot(200, attempt)
+            return
+        if not drawn:
+            print(f"{path}: no twin frame was drawn within {SCREENSHOT_TIMEOUT_S} s", file=sys.stderr)
+            result["code"] = 1
+        else:
+            # Grab from the screen, not by rendering the widget: this is what the X server shows.
+            geometry = window.frameGeometry()
+            shot = window.screen().grabWindow(0, geometry.x(), geometry.y(), geometry.width(), geometry.height())
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if not shot.save(str(path)):
+                print(f"{path}: the screenshot could not be written", file=sys.stderr)
+                result["code"] = 1
+            else:
+                print(f"wrote {path} (renderer: {window.renderer.renderer_detail if window.renderer else 'none'})")
+        window.close()
+        app.quit()
+
+    QTimer.singleShot(500, attempt)
+
+
+def run_gui(robot: str | None = None, renderer: str = "auto", screenshot: Path | None = None,
+            quit_after: float | None = None) -> int:
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setApplicationName("telesim-gui")
+    app.setApplicationVersion(__version__)
+    window = MainWindow(robot=robot, renderer=renderer)
+    window.show()
+    result = {"code": 0}
+    # Ctrl+C in the terminal closes the window properly (the renderer process goes with it).
+    signal.signal(signal.SIGINT, lambda *_: window.close())
+    keepalive = QTimer()
+    keepalive.start(250)  # lets Python see the signal while Qt's loop runs
+    keepalive.timeout.connect(lambda: None)
+    if screenshot is not None:
+        _screenshot_when_drawn(app, window, screenshot, result)
+    if quit_after is not None:
+        QTimer.singleShot(int(quit_after * 1000), window.close)
+    app.lastWindowClosed.connect(app.quit)
+    app.exec()
+    window.close()
+    return result["code"]
