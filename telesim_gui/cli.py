@@ -124,3 +124,22 @@ def main(argv: list[str] | None = None) -> int:
         return cmd_gui(args)
     except KeyboardInterrupt:
         return EXIT_FAILURE
+    except Exception as exc:  # a bug, not bad input: keep the details, say one line
+        return _internal_error(exc)
+
+
+def _internal_error(exc: BaseException) -> int:
+    import traceback
+
+    from telesim_gui.core import paths
+
+    log = paths.user_cache_dir() / "crash.log"
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with log.open("a", encoding="utf-8") as fh:
+            traceback.print_exception(exc, file=fh)
+        where = f"; details in {log}"
+    except OSError:
+        where = ""
+    print(f"telesim-gui: internal error: {type(exc).__name__}: {exc}{where}", file=sys.stderr)
+    return EXIT_FAILURE

@@ -61,6 +61,17 @@ _Dumper.add_representer(list, _short_lists)
 _Dumper.add_representer(tuple, _short_lists)
 
 
+def _plain(data):
+    """numpy scalars and tuples as the plain Python values YAML knows."""
+    if isinstance(data, dict):
+        return {k: _plain(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_plain(v) for v in data]
+    if hasattr(data, "item") and callable(data.item):  # numpy scalar
+        return data.item()
+    return data
+
+
 def dump_yaml(data, header: str = "") -> str:
-    body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100)
+    body = yaml.dump(_plain(data), Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100)
     return header + body
