@@ -10,6 +10,12 @@ model:
     - urdf: resources:t42/t42.urdf
       parent_link: tool0
       mount: {xyz: [0.0, 0.0, 0.105], rpy: [0.0, 1.57, -0.863]}
+  # The UR meshes are COLLADA, whose colours PyBullet does not read: UR's light grey, blue caps.
+  link_colours:
+    "*": [0.80, 0.82, 0.84, 1.0]
+    shoulder_link: [0.33, 0.55, 0.78, 1.0]
+    wrist_1_link: [0.33, 0.55, 0.78, 1.0]
+    wrist_3_link: [0.33, 0.55, 0.78, 1.0]
 arm:
   base_link: base_link
   tcp_link: t42_tcp   # 0.12 m from the gripper base along its -x; +z is the approach axis

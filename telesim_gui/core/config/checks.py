@@ -39,6 +39,9 @@ def assemble_profile_model(profile: RobotProfile, profile_dir: Path) -> tuple[As
 def _joint_checks(profile: RobotProfile, model: UrdfModel, file: str) -> list[Problem]:
     problems = []
     arm = profile.arm
+    for link in profile.model.link_colours:
+        if link != "*" and link not in model.links:
+            problems.append(Problem(file, f"model.link_colours.{link}", f"no link '{link}' in the model"))
     for field, link in (("arm.base_link", arm.base_link), ("arm.tcp_link", arm.tcp_link)):
         if link not in model.links:
             problems.append(Problem(file, field, f"no link '{link}' in the URDF"))

@@ -6,7 +6,7 @@ here; checks against the URDF and the twin (names, limits, meshes, reach) are in
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
@@ -16,6 +16,8 @@ from telesim_gui.core.config.task import TaskLayout
 from telesim_gui.core.config.types import NonNegative, Pose, Positive, Quat, Real, Section
 
 SCHEMA_VERSION = 1
+Unit = Annotated[Real, Field(ge=0, le=1)]
+Rgba = tuple[Unit, Unit, Unit, Unit]
 Axis = Literal["x", "-x", "y", "-y", "z", "-z"]
 
 
@@ -31,6 +33,8 @@ class ModelSource(Section):
     urdf: str = Field(description="scheme:path (example-robot-data:, pybullet_data:, resources:) or a file")
     base: Pose = Pose()
     attachments: list[Attachment] = []
+    link_colours: dict[str, Rgba] = Field(
+        {}, description="link name → RGBA for meshes whose colours PyBullet cannot read (COLLADA); '*' = every mesh")
 
 
 class ArmJoint(Section):

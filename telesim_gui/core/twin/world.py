@@ -55,6 +55,7 @@ class TwinWorld:
             self.link_index[link] = i
             if jtype != p.JOINT_FIXED:
                 self.movable.append(name)
+        self._colour_links()
         self.arm_indices = [self.joint_index[n] for n in profile.arm.joint_names]
         self.gripper_indices = [self.joint_index[j.name] for j in profile.gripper.joints]
         self.objects: dict[str, int] = {}
@@ -65,6 +66,17 @@ class TwinWorld:
             self._build_decor()
         self.set_arm(profile.arm.home)
         self.set_gripper(profile.gripper.command_min)
+
+    def _colour_links(self) -> None:
+        colours = self.profile.model.link_colours
+        if not colours:
+            return
+        names = {index: name for name, index in self.link_index.items()}
+        for shape in p.getVisualShapeData(self.robot, physicsClientId=self.cid):
+            link, geom = shape[1], shape[2]
+            rgba = colours.get(names.get(link, ""), colours.get("*") if geom == p.GEOM_MESH else None)
+            if rgba is not None:
+                p.changeVisualShape(self.robot, link, rgbaColor=list(rgba), physicsClientId=self.cid)
 
     # --- scene -----------------------------------------------------------------------------
     def _box(self, name, center, size, colour, *, mass=0.0, collide=True, orientation=(0, 0, 0, 1)):
