@@ -7,6 +7,21 @@ description: Rethink Robotics Baxter, right arm, electric parallel gripper (TELE
 model:
   urdf: example-robot-data:robots/baxter_description/urdf/baxter.urdf
   base: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  # The idle arm rests in its home pose, out of the way (the driven arm's entries are ignored).
+  rest_joints: {left_s0: 0.0, left_s1: -0.55, left_e0: 0.0, left_e1: 0.75, left_w0: 0.0, left_w1: 1.26, left_w2: 0.0,
+                right_s0: 0.0, right_s1: -0.55, right_e0: 0.0, right_e1: 0.75, right_w0: 0.0, right_w1: 1.26, right_w2: 0.0}
+  # The electric grippers' meshes are COLLADA, whose colours PyBullet does not read.
+  link_colours:
+    right_gripper_base_link: [0.25, 0.25, 0.27, 1.0]
+    r_gripper_l_finger: [0.35, 0.35, 0.37, 1.0]
+    r_gripper_r_finger: [0.35, 0.35, 0.37, 1.0]
+    r_gripper_l_finger_tip: [0.12, 0.12, 0.12, 1.0]
+    r_gripper_r_finger_tip: [0.12, 0.12, 0.12, 1.0]
+    left_gripper_base_link: [0.25, 0.25, 0.27, 1.0]
+    l_gripper_l_finger: [0.35, 0.35, 0.37, 1.0]
+    l_gripper_r_finger: [0.35, 0.35, 0.37, 1.0]
+    l_gripper_l_finger_tip: [0.12, 0.12, 0.12, 1.0]
+    l_gripper_r_finger_tip: [0.12, 0.12, 0.12, 1.0]
 arm:
   base_link: base
   tcp_link: right_gripper   # the fingertip centre; +z is the approach axis

@@ -124,6 +124,9 @@ def main(argv: list[str] | None = None) -> int:
         return cmd_gui(args)
     except KeyboardInterrupt:
         return EXIT_FAILURE
+    except BrokenPipeError:  # `telesim-gui robots | head`: the reader left, nothing is wrong
+        sys.stdout = None
+        return EXIT_OK
     except Exception as exc:  # a bug, not bad input: keep the details, say one line
         return _internal_error(exc)
 

@@ -39,6 +39,13 @@ def assemble_profile_model(profile: RobotProfile, profile_dir: Path) -> tuple[As
 def _joint_checks(profile: RobotProfile, model: UrdfModel, file: str) -> list[Problem]:
     problems = []
     arm = profile.arm
+    for name, value in profile.model.rest_joints.items():
+        field = f"model.rest_joints.{name}"
+        joint = model.joints.get(name)
+        if joint is None or not joint.movable:
+            problems.append(Problem(file, field, f"no movable joint '{name}' in the model"))
+        elif joint.lower is not None and joint.upper is not None and not joint.lower <= value <= joint.upper:
+            problems.append(Problem(file, field, f"{value} is outside the URDF's limits [{joint.lower}, {joint.upper}]"))
     for link in profile.model.link_colours:
         if link != "*" and link not in model.links:
             problems.append(Problem(file, f"model.link_colours.{link}", f"no link '{link}' in the model"))

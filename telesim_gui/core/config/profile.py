@@ -33,6 +33,8 @@ class ModelSource(Section):
     urdf: str = Field(description="scheme:path (example-robot-data:, pybullet_data:, resources:) or a file")
     base: Pose = Pose()
     attachments: list[Attachment] = []
+    rest_joints: dict[str, Real] = Field(
+        {}, description="joints held still here unless the arm drives them (the idle arm of a two-arm robot)")
     link_colours: dict[str, Rgba] = Field(
         {}, description="link name → RGBA for meshes whose colours PyBullet cannot read (COLLADA); '*' = every mesh")
 

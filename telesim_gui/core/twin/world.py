@@ -64,6 +64,8 @@ class TwinWorld:
         self._build_target()
         if decor:
             self._build_decor()
+        for name, value in profile.model.rest_joints.items():
+            p.resetJointState(self.robot, self.joint_index[name], value, physicsClientId=self.cid)
         self.set_arm(profile.arm.home)
         self.set_gripper(profile.gripper.command_min)
 

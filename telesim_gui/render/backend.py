@@ -1,0 +1,134 @@
+"""Which renderer draws: the EGL plugin when it loads, else PyBullet's TinyRenderer.
+
+Runs in the renderer process only. The EGL plugin has two traps handled here: it exits the
+whole process when no EGL display can be opened, and it silently leaves out every body created
+before it was loaded.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import re
+import tempfile
+import time
+
+import pybullet as p
+
+
+def _short_gl_name(log: str) -> str:
+    """'EGL (Mesa llvmpipe)' from the plugin's GL_VENDOR / GL_RENDERER lines."""
+    vendor = re.search(r"GL_VENDOR=(.*)", log)
+    renderer = re.search(r"GL_RENDERER=(.*)", log)
+    if not renderer:
+        return "EGL"
+    name = re.split(r" \(|/", renderer.group(1).strip())[0]
+    maker = re.split(r"[ /]", vendor.group(1).strip())[0] if vendor else ""
+    return f"EGL ({maker} {name})" if maker and maker.lower() not in name.lower() else f"EGL ({name})"
+
+
+class CapturedOutput:
+    """Collects what C code prints on fds 1 and 2 (the plugin's GL banner, URDF warnings)."""
+
+    text = ""
+
+    def __enter__(self):
+        self.file = tempfile.TemporaryFile(mode="w+b")
+        self.saved = [os.dup(1), os.dup(2)]
+        for fd in (1, 2):
+            os.dup2(self.file.fileno(), fd)
+        return self
+
+    def __exit__(self, *exc):
+        for fd, saved in zip((1, 2), self.saved, strict=True):
+            os.dup2(saved, fd)
+            os.close(saved)
+        self.file.seek(0)
+        self.text = self.file.read().decode(errors="replace")
+        self.file.close()
+
+
+def _probe_egl(path: str) -> str | None:
+    """None if the EGL plugin loads, else why not.
+
+    The plugin calls exit(1) when it finds no usable EGL ("failed to EGL with glad."), which
+    would take this process with it, so it is tried first in a forked copy of this process.
+    Where there is no fork (Windows has no EGL plugin anyway) it is simply loaded.
+    """
+    if not hasattr(os, "fork"):
+        return None
+    with CapturedOutput() as out:
+        pid = os.fork()
+        if pid == 0:  # the probe: nothing here may return or raise into the caller's code
+            code = 4
+            try:
+                cid = p.connect(p.DIRECT)
+                code = 0 if p.loadPlugin(path, "_eglRendererPlugin", physicsClientId=cid) >= 0 else 3
+            finally:
+                os._exit(code)
+        deadline = time.monotonic() + 15.0
+        while (status := os.waitpid(pid, os.WNOHANG))[0] == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if status[0] == 0:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+            return "EGL initialisation did not finish within 15 s"
+    code = os.waitstatus_to_exitcode(status[1])
+    if code == 0:
+        return None
+    said = [line.strip() for line in out.text.splitlines()
+            if line.strip() and not line.startswith(("pybullet build time", "EGL device choice"))]
+    return said[-1] if said else f"the plugin gave up (exit code {code})"
+
+
+class _PluginOnConnect:
+    """Loads the EGL plugin into the world's client the moment TwinWorld connects.
+
+    The plugin only draws bodies created after it was loaded (earlier ones are silently
+    missing), and TwinWorld connects and builds the scene in one go, so its connect call is
+    wrapped for the duration of the build. Only this process's pybullet module is touched.
+    """
+
+    def __init__(self, path: str):
+        self.path, self.plugin, self.banner = path, -1, ""
+
+    def __enter__(self):
+        self.connect = p.connect
+
+        def connect(*args, **kwargs):
+            cid = self.connect(*args, **kwargs)
+            with CapturedOutput() as out:
+                self.plugin = p.loadPlugin(self.path, "_eglRendererPlugin", physicsClientId=cid)
+            self.banner = out.text
+            return cid
+
+        p.connect = connect
+        return self
+
+    def __exit__(self, *exc):
+        p.connect = self.connect
+
+
+def build_world(profile, urdf_path, prefer: str):
+    """(TwinWorld, pybullet renderer, "egl"|"tiny", detail). RuntimeError if "egl" was required."""
+    from telesim_gui.core.twin.world import TwinWorld
+
+    world = why = None
+    if prefer != "tiny":
+        spec = importlib.util.find_spec("eglRenderer")
+        why = _probe_egl(spec.origin) if spec and spec.origin else "the eglRenderer module is not installed"
+        if why is None:
+            with _PluginOnConnect(spec.origin) as hook, CapturedOutput():  # and quiet URDF warnings
+                world = TwinWorld(profile, urdf_path, decor=True)
+            if hook.plugin >= 0:
+                return world, p.ER_BULLET_HARDWARE_OPENGL, "egl", _short_gl_name(hook.banner)
+            why = "loadPlugin refused it"
+        if prefer == "egl":
+            if world is not None:
+                world.close()
+            raise RuntimeError(f"EGL renderer unavailable: {why}")
+    if world is None:
+        with CapturedOutput():
+            world = TwinWorld(profile, urdf_path, decor=True)
+    detail = "TinyRenderer (requested)" if why is None else f"TinyRenderer (EGL plugin did not load: {why})"
+    return world, p.ER_TINY_RENDERER, "tiny", detail
