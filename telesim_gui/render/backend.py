@@ -10,10 +10,11 @@ from __future__ import annotations
 import importlib.util
 import os
 import re
+import signal
 import tempfile
 import time
 
-import pybullet as p
+from telesim_gui.core.twin.bullet import p
 
 
 def _short_gl_name(log: str) -> str:
@@ -70,7 +71,7 @@ def _probe_egl(path: str) -> str | None:
         while (status := os.waitpid(pid, os.WNOHANG))[0] == 0 and time.monotonic() < deadline:
             time.sleep(0.01)
         if status[0] == 0:
-            os.kill(pid, 9)
+            os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
             return "EGL initialisation did not finish within 15 s"
     code = os.waitstatus_to_exitcode(status[1])
@@ -79,34 +80,6 @@ def _probe_egl(path: str) -> str | None:
     said = [line.strip() for line in out.text.splitlines()
             if line.strip() and not line.startswith(("pybullet build time", "EGL device choice"))]
     return said[-1] if said else f"the plugin gave up (exit code {code})"
-
-
-class _PluginOnConnect:
-    """Loads the EGL plugin into the world's client the moment TwinWorld connects.
-
-    The plugin only draws bodies created after it was loaded (earlier ones are silently
-    missing), and TwinWorld connects and builds the scene in one go, so its connect call is
-    wrapped for the duration of the build. Only this process's pybullet module is touched.
-    """
-
-    def __init__(self, path: str):
-        self.path, self.plugin, self.banner = path, -1, ""
-
-    def __enter__(self):
-        self.connect = p.connect
-
-        def connect(*args, **kwargs):
-            cid = self.connect(*args, **kwargs)
-            with CapturedOutput() as out:
-                self.plugin = p.loadPlugin(self.path, "_eglRendererPlugin", physicsClientId=cid)
-            self.banner = out.text
-            return cid
-
-        p.connect = connect
-        return self
-
-    def __exit__(self, *exc):
-        p.connect = self.connect
 
 
 def build_world(profile, urdf_path, prefer: str):
@@ -118,10 +91,17 @@ def build_world(profile, urdf_path, prefer: str):
         spec = importlib.util.find_spec("eglRenderer")
         why = _probe_egl(spec.origin) if spec and spec.origin else "the eglRenderer module is not installed"
         if why is None:
-            with _PluginOnConnect(spec.origin) as hook, CapturedOutput():  # and quiet URDF warnings
-                world = TwinWorld(profile, urdf_path, decor=True)
-            if hook.plugin >= 0:
-                return world, p.ER_BULLET_HARDWARE_OPENGL, "egl", _short_gl_name(hook.banner)
+            loaded = {"plugin": -1, "banner": ""}
+
+            def load_plugin(cid: int) -> None:
+                with CapturedOutput() as out:
+                    loaded["plugin"] = p.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=cid)
+                loaded["banner"] = out.text
+
+            with CapturedOutput():  # URDF warnings
+                world = TwinWorld(profile, urdf_path, decor=True, on_connect=load_plugin)
+            if loaded["plugin"] >= 0:
+                return world, p.ER_BULLET_HARDWARE_OPENGL, "egl", _short_gl_name(loaded["banner"])
             why = "loadPlugin refused it"
         if prefer == "egl":
             if world is not None:

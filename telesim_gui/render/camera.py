@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from telesim_gui.core.config.profile import RobotProfile
+from telesim_gui.core.twin.bullet import p
 
 PRESETS = ("perspective", "birds-eye", "front", "side")
 DEFAULT_PRESET = "perspective"

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from multiprocessing import connection, parent_process
 
 import numpy as np
-import pybullet as p
 
+from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.world import TwinState
 from telesim_gui.render.backend import build_world
 from telesim_gui.render.camera import CameraView, preset

@@ -256,10 +256,13 @@ class RendererProcess:
     def wait_frame(self, ticket: int = 0, timeout: float = 5.0) -> tuple[int, np.ndarray] | None:
         """The first frame drawn after the command with this ticket was applied (for screenshots)."""
         deadline = time.monotonic() + timeout
+        seen = 0
         while time.monotonic() < deadline and not self._res.done:
-            frame = self._frame()
-            if frame is not None and frame.ticket >= ticket:
-                return frame.seq, frame.image
+            frame = self._frame(newer_than=seen)  # copies each new frame once, not every poll
+            if frame is not None:
+                if frame.ticket >= ticket:
+                    return frame.seq, frame.image
+                seen = frame.seq
             time.sleep(0.005)
         return None
 

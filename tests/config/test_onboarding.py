@@ -57,7 +57,7 @@ def test_drafted_layout_is_an_isosceles_triangle_sized_to_reach(drafted):
     path, _ = drafted["panda"]
     raw = yaml.safe_load(path.read_text())
     cubes = {c["name"]: c["xy"] for c in raw["task"]["cubes"]}
-    (fx, fy), (lx, ly), (rx, ry) = cubes["front"], cubes["left"], cubes["right"]
+    (_fx, fy), (lx, ly), (rx, ry) = cubes["front"], cubes["left"], cubes["right"]
     assert abs(fy) < 1e-9 and abs(lx - rx) < 1e-9 and abs(ly + ry) < 1e-9  # mirror images about +x
     assert raw["model"]["urdf"] == "pybullet_data:franka_panda/panda.urdf"  # portable between PCs
     gripper = raw["gripper"]

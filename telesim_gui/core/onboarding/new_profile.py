@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from telesim_gui.core import paths
+from telesim_gui.core.config.checks import assemble_profile_model
 from telesim_gui.core.config.loader import problems_from_validation
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
 from telesim_gui.core.config.profile import RobotProfile
@@ -24,7 +25,6 @@ from telesim_gui.core.twin.gripper_geometry import largest_cube_between_fingers
 from telesim_gui.core.twin.kinematics import DOWN, ArmKinematics
 from telesim_gui.core.twin.reach import reach_radius
 from telesim_gui.core.twin.world import TwinWorld
-from telesim_gui.core.config.checks import assemble_profile_model
 
 DEFAULT_CUBE = 0.05
 TABLE_THICKNESS = 0.04

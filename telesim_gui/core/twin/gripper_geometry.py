@@ -7,7 +7,6 @@ fingers its URDF mounts the open gap is about 46 mm — a 5 cm cube does not fit
 from __future__ import annotations
 
 from telesim_gui.core.twin.bullet import p
-
 from telesim_gui.core.twin.world import TwinWorld
 
 

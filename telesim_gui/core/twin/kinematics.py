@@ -10,9 +10,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from telesim_gui.core.twin.bullet import p
 
-from telesim_gui.core.twin.transforms import quat_from_rpy, quat_multiply, quat_to_matrix, rotation_error
+from telesim_gui.core.twin.bullet import p
+from telesim_gui.core.twin.transforms import (
+    quat_from_rpy,
+    quat_multiply,
+    quat_to_matrix,
+    rotation_error,
+)
 from telesim_gui.core.twin.world import TwinWorld
 
 DOWN = np.array([0.0, 0.0, -1.0])

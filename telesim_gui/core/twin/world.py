@@ -7,13 +7,14 @@ for every call, so drawing must not share an interpreter with the control loop.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from telesim_gui.core.twin.bullet import p, quiet
 
 from telesim_gui.core.config.profile import RobotProfile
+from telesim_gui.core.twin.bullet import p, quiet
 from telesim_gui.core.twin.transforms import quat_about_z, quat_from_rpy
 
 CUBE_COLOURS = ((0.85, 0.15, 0.15, 1), (0.15, 0.65, 0.2, 1), (0.15, 0.35, 0.85, 1), (0.9, 0.75, 0.1, 1))
@@ -31,9 +32,14 @@ class TwinState:
 
 
 class TwinWorld:
-    def __init__(self, profile: RobotProfile, urdf_path: Path, *, decor: bool = False):
+    def __init__(self, profile: RobotProfile, urdf_path: Path, *, decor: bool = False,
+                 on_connect: Callable[[int], None] | None = None):
+        """`on_connect(cid)` runs before anything is built: the EGL renderer plugin draws only
+        the bodies created after it was loaded, so the renderer loads it there."""
         self.profile = profile
         self.cid = p.connect(p.DIRECT)
+        if on_connect is not None:
+            on_connect(self.cid)
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         base = profile.model.base
         with quiet():  # links without <inertial> make PyBullet print a warning per link
