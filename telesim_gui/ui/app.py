@@ -20,7 +20,7 @@ def _screenshot_when_drawn(app: QApplication, window: MainWindow, path: Path, re
 
     def attempt():
         waited["ms"] += 200
-        drawn = window.twin_view.painted_frames >= 5 or bool(window.problems)
+        drawn = (window.twin_view.has_frame and waited["ms"] >= 1000) or bool(window.problems)
         if not drawn and waited["ms"] < SCREENSHOT_TIMEOUT_S * 1000:
             QTimer.singleShot(200, attempt)
             return

@@ -15,6 +15,7 @@ from telesim_gui.ui.problems_view import ProblemsView
 from telesim_gui.ui.twin_view import TwinView
 
 RENDER_SIZE = (640, 480)
+RENDER_MAX_FPS = 60
 
 
 class MainWindow(QMainWindow):
@@ -103,7 +104,10 @@ class MainWindow(QMainWindow):
         self.profile_box.setCurrentIndex(index)
         self.robot_label.setText(f"Robot: {loaded.label} ({loaded.profile.dof} DOF)")
         self.renderer = RendererProcess(str(loaded.path) if loaded.origin == "file" else loaded.label,
-                                        *RENDER_SIZE, prefer=self.prefer_renderer)
+                                        *RENDER_SIZE, prefer=self.prefer_renderer,
+                                        # Draw only when the twin or the camera changed: a static
+                                        # scene must not keep a core busy (2-core lab PCs).
+                                        max_fps=RENDER_MAX_FPS, on_change_only=True)
         self.renderer.start()
         self.session.state_changed.connect(self.renderer.set_state)
         self.twin_view.set_message("starting the renderer…")
@@ -155,7 +159,11 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Arm at home", 2000)
 
     def _refresh_status(self) -> None:
-        self.fps_label.setText(f"{self.twin_view.fps:.0f} fps" if self.twin_view.has_frame else "")
+        if self.renderer is None or not self.twin_view.has_frame:
+            self.fps_label.setText("")
+            return
+        stats = self.renderer.stats()
+        self.fps_label.setText(f"{stats.get('last_ms', 0):.0f} ms/frame, {self.twin_view.fps:.0f} fps")
 
     def closeEvent(self, event) -> None:
         self._status_timer.stop()

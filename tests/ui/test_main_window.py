@@ -47,7 +47,7 @@ def test_window_draws_the_twin_and_names_the_renderer(window, qtbot):
     assert pixels.std() > 10  # a drawn scene, not an empty widget
 
 
-def test_reset_cubes_and_home_reach_the_renderer(window, qtbot):
+def test_reset_cubes_and_home_publish_the_twin_state(window, qtbot):
     qtbot.waitUntil(lambda: window.renderer.wait_ready(0), timeout=90_000)
     session = window.session
     seen = []
@@ -108,6 +108,6 @@ def test_camera_presets_change_the_picture(window, qtbot):
     qtbot.waitUntil(lambda: window.twin_view.painted_frames > 0, timeout=90_000)
     seq, before = window.renderer.latest_frame()
     window.view_box.setCurrentText("birds-eye")
-    qtbot.waitUntil(lambda: window.renderer.latest_frame()[0] > seq + 1, timeout=20_000)
+    qtbot.waitUntil(lambda: window.renderer.latest_frame()[0] > seq, timeout=20_000)
     _, after = window.renderer.latest_frame()
     assert np.abs(after.astype(int) - before.astype(int)).mean() > 5
