@@ -11,10 +11,9 @@ import importlib.util
 import os
 import re
 import signal
-import tempfile
 import time
 
-from telesim_gui.core.twin.bullet import p
+from telesim_gui.core.twin.bullet import CapturedOutput, p
 
 
 def _short_gl_name(log: str) -> str:
@@ -26,27 +25,6 @@ def _short_gl_name(log: str) -> str:
     name = re.split(r" \(|/", renderer.group(1).strip())[0]
     maker = re.split(r"[ /]", vendor.group(1).strip())[0] if vendor else ""
     return f"EGL ({maker} {name})" if maker and maker.lower() not in name.lower() else f"EGL ({name})"
-
-
-class CapturedOutput:
-    """Collects what C code prints on fds 1 and 2 (the plugin's GL banner, URDF warnings)."""
-
-    text = ""
-
-    def __enter__(self):
-        self.file = tempfile.TemporaryFile(mode="w+b")
-        self.saved = [os.dup(1), os.dup(2)]
-        for fd in (1, 2):
-            os.dup2(self.file.fileno(), fd)
-        return self
-
-    def __exit__(self, *exc):
-        for fd, saved in zip((1, 2), self.saved, strict=True):
-            os.dup2(saved, fd)
-            os.close(saved)
-        self.file.seek(0)
-        self.text = self.file.read().decode(errors="replace")
-        self.file.close()
 
 
 def _probe_egl(path: str) -> str | None:

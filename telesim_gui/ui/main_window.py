@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QMainWindow, QStackedWidget, QToolBar
 
@@ -19,8 +19,6 @@ RENDER_MAX_FPS = 60
 
 
 class MainWindow(QMainWindow):
-    renderer_ready = Signal(str)
-
     def __init__(self, robot: str | None = None, renderer: str = "auto"):
         super().__init__()
         self.setWindowTitle("TELESIM-GUI")
@@ -128,7 +126,6 @@ class MainWindow(QMainWindow):
                 return
             if self.renderer.wait_ready(0):
                 self.renderer_label.setText(f"Renderer: {self.renderer.renderer_detail}")
-                self.renderer_ready.emit(self.renderer.renderer or "")
                 return
             QTimer.singleShot(50, check)
 

@@ -50,6 +50,13 @@ def test_window_draws_the_twin_and_names_the_renderer(window, qtbot):
 def test_reset_cubes_and_home_publish_the_twin_state(window, qtbot):
     qtbot.waitUntil(lambda: window.renderer.wait_ready(0), timeout=90_000)
     session = window.session
+    # Disturb the twin first, so the actions have something to undo.
+    from telesim_gui.core.twin.bullet import p
+
+    for body in (b for n, b in session.world.objects.items() if n.startswith("cube:")):
+        p.resetBasePositionAndOrientation(body, (0.3, 0.3, 0.4), (0, 0, 0.38, 0.92),
+                                          physicsClientId=session.world.cid)
+    session.world.set_arm([j.lower + 0.1 for j in session.profile.arm.joints])
     seen = []
     session.state_changed.connect(seen.append)
     window.reset_action.trigger()
@@ -59,6 +66,7 @@ def test_reset_cubes_and_home_publish_the_twin_state(window, qtbot):
     task = session.profile.task
     for cube in task.cubes:
         assert cubes[f"cube:{cube.name}"][0] == pytest.approx(task.cube_position(cube))
+        assert cubes[f"cube:{cube.name}"][1] == pytest.approx((0, 0, 0, 1))
     assert [seen[1].joints[n] for n in session.profile.arm.joint_names] == pytest.approx(session.profile.arm.home)
 
 

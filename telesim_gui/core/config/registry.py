@@ -6,7 +6,7 @@ file. A user profile with the name of a built-in one takes its place, and the li
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -37,7 +37,6 @@ class LoadedProfile:
     origin: Origin
     variant: str | None
     model: AssembledModel
-    warnings: list[Problem] = field(default_factory=list)
 
     @property
     def label(self) -> str:

@@ -24,10 +24,12 @@ from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.gripper_geometry import largest_cube_between_fingers
 from telesim_gui.core.twin.kinematics import DOWN, ArmKinematics
 from telesim_gui.core.twin.reach import reach_radius
+from telesim_gui.core.twin.transforms import quat_to_matrix
 from telesim_gui.core.twin.world import TwinWorld
 
 DEFAULT_CUBE = 0.05
 TABLE_THICKNESS = 0.04
+TABLE_TOP = 0.0  # the base sits on the table: most arms put their base link origin on the mount face
 
 
 def model_reference(urdf: Path) -> str:
@@ -73,7 +75,7 @@ def _draft(urdf: Path, model: UrdfModel, chain, grippers, tcp_link, base_link, n
            home=None, gripper_dirs=None) -> dict:
     joints = [_joint_entry(j) for j in chain]
     mid = [(j["lower"] + j["upper"]) / 2 for j in joints]
-    top = 0.0
+    top = TABLE_TOP
     table_x = (-0.3 * reach, 1.1 * reach)
     table = {"center": [round(sum(table_x) / 2, 3), 0.0, top - TABLE_THICKNESS / 2],
              "size": [round(table_x[1] - table_x[0], 3), round(2.2 * reach, 3), TABLE_THICKNESS]}
@@ -131,8 +133,6 @@ def _validate(raw: dict, file: str) -> RobotProfile:
 def _opening_directions(world: TwinWorld, kin: ArmKinematics, grippers) -> dict[str, bool]:
     """For each gripper joint, True when its upper limit opens (moves the finger off the TCP axis)."""
     pos, quat = kin.tcp_pose()
-    from telesim_gui.core.twin.transforms import quat_to_matrix
-
     axis = quat_to_matrix(quat)[:, 2]
     out = {}
     for j in grippers:
@@ -183,13 +183,14 @@ def new_profile(urdf: Path, tcp_link: str, base_link: str | None = None, name: s
         above = (0.5 * reach, 0.0, 0.3 * reach)
         kin.home = kin.solve(above, approach=DOWN).q
         base_pos, _ = world.link_pose(base_link)
-        cube_z = 0.0 + DEFAULT_CUBE / 2
+        cube_z = TABLE_TOP + DEFAULT_CUBE / 2
         layout = design_layout(kin, base_pos[:2], (1.0, 0.0), cube_z, DEFAULT_CUBE, reach)
         target_above = (layout.target[0], layout.target[1], cube_z + 0.2 * reach)
         home = kin.solve(target_above, approach=DOWN).q
         draft = _draft(urdf, model, chain, grippers, tcp_link, base_link, name, reach, DEFAULT_CUBE,
                        layout, home, dirs)
         profile = _validate(draft, file)
+    # A fresh world: the fit is measured with the fingers' open values just found, at the final home.
     with TwinWorld(profile, assembled.urdf_path) as world:
         kin = ArmKinematics(world)
         fit = largest_cube_between_fingers(world, kin.tcp_pose(kin.home))

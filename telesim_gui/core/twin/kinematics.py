@@ -21,6 +21,8 @@ from telesim_gui.core.twin.transforms import (
 from telesim_gui.core.twin.world import TwinWorld
 
 DOWN = np.array([0.0, 0.0, -1.0])
+ROTATION_WEIGHT = 0.3  # rad counted as 0.3 m: position matters more to a pick than a few degrees
+MAX_STEP = 0.3  # rad per iteration, so a far target does not fling the arm through a limit
 
 
 @dataclass
@@ -77,45 +79,41 @@ class ArmKinematics:
         cols = self.arm_columns
         return np.array(lin)[:, cols], np.array(ang)[:, cols], tcp, quat_multiply(link_q, self.offset_q)
 
+    def _task(self, q, target, orientation, approach):
+        """Stacked task Jacobian and error at q, with the position and angle errors to report."""
+        jl, ja, pos, quat = self.jacobian(q)
+        e_pos = target - pos
+        rows, errs, ang_err = [jl], [e_pos], 0.0
+        if orientation is not None:
+            e_rot = rotation_error(quat, orientation)
+            rows.append(ja * ROTATION_WEIGHT)
+            errs.append(e_rot * ROTATION_WEIGHT)
+            ang_err = float(np.linalg.norm(e_rot))
+        elif approach is not None:
+            # Only the approach axis is constrained: the error is the rotation taking z onto it,
+            # and its component about z itself is zero, so yaw stays free.
+            z = quat_to_matrix(quat)[:, 2]
+            axis = np.cross(z, approach)
+            ang_err = float(np.arctan2(np.linalg.norm(axis), np.dot(z, approach)))
+            rows.append(ja * ROTATION_WEIGHT)
+            errs.append(axis * ROTATION_WEIGHT)
+        return np.vstack(rows), np.concatenate(errs), float(np.linalg.norm(e_pos)), ang_err
+
     def solve(self, position, orientation=None, *, approach=None, seed=None, iterations: int = 150,
               damping: float = 0.05, tol: float = 1e-4) -> IkResult:
         """TCP to `position` with either a full `orientation` (quaternion) or only its +z `approach`
         axis pointed along a direction (yaw free), or position alone."""
         q = np.clip(np.array(self.home if seed is None else seed, dtype=float), self.lower, self.upper)
         target = np.asarray(position, dtype=float)
-        pos_err = ang_err = np.inf
+        approach = None if approach is None else np.asarray(approach, dtype=float)
         for it in range(1, iterations + 1):
-            jl, ja, pos, quat = self.jacobian(q)
-            e_pos = target - pos
-            rows, errs = [jl], [e_pos]
-            if orientation is not None:
-                e_rot = rotation_error(quat, orientation)
-                rows.append(ja * 0.3)
-                errs.append(e_rot * 0.3)
-                ang_err = float(np.linalg.norm(e_rot))
-            elif approach is not None:
-                z = quat_to_matrix(quat)[:, 2]
-                axis = np.cross(z, approach)
-                ang_err = float(np.arctan2(np.linalg.norm(axis), np.dot(z, approach)))
-                rows.append(ja * 0.3)
-                errs.append(axis * 0.3)
-            else:
-                ang_err = 0.0
-            pos_err = float(np.linalg.norm(e_pos))
+            J, e, pos_err, ang_err = self._task(q, target, orientation, approach)
             if pos_err < tol and ang_err < 10 * tol:
                 return IkResult(q, pos_err, ang_err, it)
-            J = np.vstack(rows)
-            e = np.concatenate(errs)
             step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(J.shape[0]), e)
             norm = np.linalg.norm(step)
-            if norm > 0.3:
-                step *= 0.3 / norm
+            if norm > MAX_STEP:
+                step *= MAX_STEP / norm
             q = np.clip(q + step, self.lower, self.upper)
-        jl, ja, pos, quat = self.jacobian(q)
-        pos_err = float(np.linalg.norm(target - pos))
-        if orientation is not None:
-            ang_err = float(np.linalg.norm(rotation_error(quat, orientation)))
-        elif approach is not None:
-            z = quat_to_matrix(quat)[:, 2]
-            ang_err = float(np.arccos(np.clip(np.dot(z, approach), -1, 1)))
+        _, _, pos_err, ang_err = self._task(q, target, orientation, approach)
         return IkResult(q, pos_err, ang_err, iterations)
