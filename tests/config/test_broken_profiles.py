@@ -412,7 +412,7 @@ def test_builtin_profile_loads_cleanly(ref: str):
     except ProfileInvalid as exc:
         pytest.fail(f"built-in profile {ref} does not load:\n{listing(exc.problems)}")
     assert loaded.label == ref
-    assert loaded.warnings == []
+    assert loaded.model.missing_meshes == [] and loaded.urdf_path.is_file()
 
 
 # --- the command line -------------------------------------------------------------------------
