@@ -57,7 +57,7 @@ controller_mapping:
   origin: headset
   origin_offset: [0.0, 0.25, 0.0]
   scale: 1.0
-input_filter: {enabled: true, min_cutoff: 1.0, beta: 0.5, d_cutoff: 1.0}
+input_filter: {enabled: true, min_cutoff: 1.0, beta: 40.0, d_cutoff: 1.0}
 task:
   table: {center: [0.0, 0.25, -0.08], size: [1.49, 0.8, 0.08]}
   cube_size: 0.05

@@ -1,0 +1,1 @@
+"""Devices: pose sources, grippers and robot outputs (base classes and simulated twins)."""

@@ -1,0 +1,1 @@
+"""The pose-to-motion pipeline: from timestamped 6-DoF poses to safe joint commands."""

@@ -1,0 +1,60 @@
+"""The clutch: binds the hand to the TCP on engage, so engaging never moves the arm.
+
+On the rising edge of `engage` the current hand pose and the current TCP pose are remembered;
+from then on the TCP target is the bound TCP pose moved by the hand's motion since engage
+(positions scaled by `scale`, rotations applied in the world frame). Disengaging, a jump or
+the watchdog release it; only a fresh rising edge binds again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesim_gui.core.twin.transforms import quat_conjugate, quat_multiply
+
+
+@dataclass
+class Binding:
+    hand_position: np.ndarray
+    hand_orientation: np.ndarray
+    tcp_position: np.ndarray
+    tcp_orientation: np.ndarray
+
+
+class ClutchState:
+    def __init__(self, scale: float = 1.0):
+        self.scale = scale
+        self.binding: Binding | None = None
+        self.released_by = ""  # why the clutch let go ("jump", "watchdog", …), until re-engaged
+        self._button = False  # the last engage value seen: edges, not levels, bind
+
+    @property
+    def engaged(self) -> bool:
+        return self.binding is not None
+
+    def update(self, engage: bool, hand_p, hand_q, tcp_p, tcp_q) -> None:
+        rising = engage and not self._button
+        self._button = engage
+        if not engage:
+            self.binding = None
+            self.released_by = ""
+        elif rising:
+            self.binding = Binding(np.array(hand_p, float), np.array(hand_q, float),
+                                   np.array(tcp_p, float), np.array(tcp_q, float))
+            self.released_by = ""
+
+    def release(self, why: str) -> None:
+        """Let go until the user presses engage again (a held button must be released first)."""
+        if self.binding is not None:
+            self.binding = None
+            self.released_by = why
+
+    def target(self, hand_p, hand_q) -> tuple[np.ndarray, np.ndarray]:
+        b = self.binding
+        assert b is not None
+        position = b.tcp_position + self.scale * (np.asarray(hand_p) - b.hand_position)
+        delta = quat_multiply(hand_q, quat_conjugate(b.hand_orientation))
+        orientation = quat_multiply(delta, b.tcp_orientation)
+        return position, orientation / np.linalg.norm(orientation)

@@ -1,0 +1,84 @@
+"""Per-joint motion limits: position limits with margin, velocity and acceleration caps, and
+braking curves, so the arm slows down near a limit or a target instead of stopping dead.
+
+Works in steps of the pipeline period `dt`. The braking bound is the discrete-time one: the
+fastest speed from which decelerating at the cap, one step at a time, stops within a distance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from telesim_gui.core.config.profile import RobotProfile
+
+
+def braking_speed(distance, accel, dt):
+    """Largest speed that can still stop within `distance` decelerating at `accel` per step."""
+    distance = np.maximum(distance, 0.0)
+    return accel * dt * (np.sqrt(0.25 + 2.0 * distance / (accel * dt * dt)) - 0.5)
+
+
+class JointLimiter:
+    def __init__(self, profile: RobotProfile, dt: float):
+        joints = profile.arm.joints
+        margin = profile.safety.joint_margin
+        self.dt = dt
+        self.lower = np.array([j.lower for j in joints]) + margin
+        self.upper = np.array([j.upper for j in joints]) - margin
+        mid = (self.lower + self.upper) / 2
+        bad = self.lower > self.upper  # a margin wider than the range: pin the joint mid-range
+        self.lower[bad] = self.upper[bad] = mid[bad]
+        self.vmax = np.array([j.velocity for j in joints])
+        self.amax = np.array([j.acceleration for j in joints])
+        self.speed_scale = profile.safety.speed_scale
+        self.prev_target: np.ndarray | None = None
+
+    def step(self, q, v, q_target, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+        """One period towards a (moving) q_target: (q, v) after it, inside every cap.
+
+        The target's own velocity is fed forward, and the gap is closed no faster than it can
+        be braked: a target moving within the caps is followed without lag, one moving faster
+        is followed at the caps, and nothing overshoots a limit.
+        """
+        dt, a = self.dt, self.amax
+        vmax = self.vmax * self.speed_scale * scale
+        prev = self.prev_target if self.prev_target is not None else q_target
+        self.prev_target = np.array(q_target, dtype=float)
+        v_ff = np.clip((q_target - prev) / dt, -vmax, vmax)
+        err = q_target - q
+        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, braking_speed(np.abs(err), a, dt))
+        v_des = np.clip(v_ff + v_fb, -vmax, vmax)
+        v_des = np.minimum(v_des, braking_speed(self.upper - q, a, dt))
+        v_des = np.maximum(v_des, -braking_speed(q - self.lower, a, dt))
+        v_new = np.clip(v_des, v - a * dt, v + a * dt)
+        q_new = np.clip(q + v_new * dt, self.lower, self.upper)
+        return q_new, (q_new - q) / dt
+
+    def forget_target(self) -> None:
+        """The target jumps (re-engaged, another source): do not read its jump as a velocity."""
+        self.prev_target = None
+
+    def brake(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """One period of stopping along the current direction (every joint slows in proportion,
+        so the arm stays on the path whose end point was checked)."""
+        speed = np.abs(v)
+        moving = speed > 1e-12
+        if not moving.any():
+            return q.copy(), np.zeros_like(v)
+        k = max(0.0, 1.0 - float(np.min(self.amax[moving] * self.dt / speed[moving])))
+        v_new = v * k
+        v_new = np.minimum(v_new, braking_speed(self.upper - q, self.amax, self.dt))
+        v_new = np.maximum(v_new, -braking_speed(q - self.lower, self.amax, self.dt))
+        q_new = np.clip(q + v_new * self.dt, self.lower, self.upper)
+        return q_new, (q_new - q) / self.dt
+
+    def stop_point(self, q, v) -> np.ndarray:
+        """Where proportional braking from (q, v) comes to rest."""
+        speed = np.abs(v)
+        if not (speed > 1e-12).any():
+            return q.copy()
+        t_stop = float(np.max(speed / (2 * self.amax))) + self.dt / 2
+        return q + v * t_stop
+
+    def within_limits(self, q) -> bool:
+        return bool(np.all(q >= self.lower - 1e-12) and np.all(q <= self.upper + 1e-12))

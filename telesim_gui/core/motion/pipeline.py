@@ -1,0 +1,163 @@
+"""The pose-to-motion pipeline: one `step()` turns the newest sample into one safe joint command.
+
+    sample ─► input guard ─► frame map ─► One Euro filter ─► clutch ─► IK ─► safety filter ─► command
+                    └─ jumps and the watchdog release the clutch; the gripper follows the grip
+
+`step()` is deterministic given its inputs and the time, so tests drive it with a fake clock;
+PipelineRunner calls it at the pipeline rate in a worker thread. Nothing here draws, writes
+files or waits: the loop shares its interpreter with the GUI (see the GIL measurement).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.motion.clutch import ClutchState
+from telesim_gui.core.motion.command import JointCommand
+from telesim_gui.core.motion.frame_map import FrameMapper
+from telesim_gui.core.motion.gripper_map import GripperMapper
+from telesim_gui.core.motion.ik_tracker import IkTracker
+from telesim_gui.core.motion.input_guard import InputGuard, Kind
+from telesim_gui.core.motion.joint_limiter import JointLimiter
+from telesim_gui.core.motion.one_euro import PoseFilter
+from telesim_gui.core.motion.safety_filter import SafetyFilter
+from telesim_gui.core.motion.sample import PoseSample
+from telesim_gui.core.motion.watchdog import Watchdog
+from telesim_gui.core.twin.collision import CollisionModel
+from telesim_gui.core.twin.kinematics import ArmKinematics
+from telesim_gui.core.twin.world import TwinWorld
+
+DEFAULT_RATE_HZ = 500.0
+
+
+@dataclass
+class PipelineSettings:
+    rate_hz: float = DEFAULT_RATE_HZ
+    motion_scale: float = 1.0
+    max_jump_m: float = 0.05
+    max_jump_deg: float = 20.0
+    watchdog_s: float = 0.1
+
+
+@dataclass
+class StageTimes:
+    """Seconds spent in each stage during the last step (for the pipeline panel and the bench)."""
+
+    input: float = 0.0
+    ik: float = 0.0
+    safety: float = 0.0
+    total: float = 0.0
+
+
+@dataclass
+class PipelineCounters:
+    rejected: dict[str, int] = field(default_factory=dict)
+    jumps: int = 0
+    watchdog_trips: int = 0
+    holds: int = 0  # episodes: a blocked command after one that tracked
+
+
+class MotionPipeline:
+    def __init__(self, loaded: LoadedProfile, settings: PipelineSettings | None = None):
+        self.loaded = loaded
+        self.profile = profile = loaded.profile
+        self.settings = s = settings or PipelineSettings()
+        self.dt = 1.0 / s.rate_hz
+        self.world = TwinWorld(profile, loaded.urdf_path)
+        self.kin = ArmKinematics(self.world)
+        self.collision = CollisionModel(self.world, self.kin)
+        self.mapper = FrameMapper(profile.controller_mapping)
+        self.guard = InputGuard(s.max_jump_m, s.max_jump_deg)
+        self.filter = PoseFilter(profile.input_filter)
+        self.clutch = ClutchState(s.motion_scale)
+        self.watchdog = Watchdog(s.watchdog_s)
+        self.ik = IkTracker(self.kin)
+        self.safety = SafetyFilter(JointLimiter(profile, self.dt), self.collision)
+        self.gripper = GripperMapper(profile.gripper)
+        self.q = self.kin.home.copy()
+        self.v = np.zeros_like(self.q)
+        self.hand: tuple[np.ndarray, np.ndarray] | None = None  # filtered, robot frame
+        self.grip: float | None = None
+        self.estopped = False
+        self.counters = PipelineCounters()
+        self.times = StageTimes()
+        self._last_sample: PoseSample | None = None
+        self._last_reason = ""
+
+    # --- E-stop ----------------------------------------------------------------------------------
+    def estop(self) -> None:
+        """Latch: no command tracks a target until reset_estop(), and the clutch lets go."""
+        self.estopped = True
+        self.clutch.release("E-stop")
+
+    def reset_estop(self) -> None:
+        self.estopped = False
+
+    # --- one cycle -------------------------------------------------------------------------------
+    def _take(self, sample: PoseSample, now: float) -> None:
+        mapped = self.mapper.map(sample)
+        verdict = self.guard.check(mapped)
+        if verdict.kind is Kind.REJECT:
+            return
+        clean = verdict.sample
+        if verdict.kind is Kind.JUMP:
+            self.counters.jumps += 1
+            self.clutch.release("a jump in the tracked pose: engage again")
+            self.filter.reset()
+            self.hand = None
+            return
+        self.watchdog.feed(now)
+        position, orientation = self.filter.filter(clean.t, clean.position, clean.orientation)
+        self.hand = (position, orientation)
+        self.grip = clean.grip
+        was_engaged = self.clutch.engaged
+        tcp_p, tcp_q = self.kin.tcp_pose(self.q)
+        self.clutch.update(clean.engage, position, orientation, tcp_p, tcp_q)
+        if self.clutch.engaged and not was_engaged:
+            self.guard.reset()  # re-anchored: the next sample is measured from here
+
+    def step(self, sample: PoseSample | None, now: float) -> JointCommand:
+        t0 = time.perf_counter()
+        fresh = sample is not None and sample is not self._last_sample
+        if fresh:
+            self._last_sample = sample
+            self._take(sample, now)
+        if self.clutch.engaged and self.watchdog.expired(now):
+            self.counters.watchdog_trips += 1
+            self.clutch.release(f"no valid sample for {self.settings.watchdog_s * 1000:.0f} ms: engage again")
+        t1 = time.perf_counter()
+        reason = ""
+        if self.estopped:
+            reason = "E-stop"
+        elif not self.clutch.engaged:
+            reason = self.clutch.released_by or "not engaged"
+        if reason:
+            self.safety.limiter.forget_target()
+            q_new, v_new = self.safety.settle(self.q, self.v)
+            t2 = t1
+        else:
+            target_p, target_q = self.clutch.target(*self.hand)
+            q_target = self.ik.track(self.q, target_p, target_q)
+            if not np.all(np.isfinite(q_target)):
+                q_target, reason = self.q, "IK failed: holding"
+            t2 = time.perf_counter()
+            gripper_command = self.gripper.map(self.grip).position
+            q_new, v_new, blocked = self.safety.step(self.q, self.v, q_target, gripper_command)
+            reason = reason or blocked
+            if blocked and not self._last_reason:
+                self.counters.holds += 1
+        self.q, self.v = q_new, v_new
+        self._last_reason = reason
+        t3 = time.perf_counter()
+        self.counters.rejected = dict(self.guard.counts)
+        self.times = StageTimes(t1 - t0, t2 - t1, t3 - t2, t3 - t0)
+        gripper = self.gripper.last if self.estopped else self.gripper.map(self.grip)
+        return JointCommand(now, q_new.copy(), self.clutch.engaged and not self.estopped, gripper, reason,
+                            sample.received if sample is not None else None)
+
+    def close(self) -> None:
+        self.world.close()

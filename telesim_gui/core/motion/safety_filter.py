@@ -1,0 +1,44 @@
+"""The last stage for every command from every source: limits, caps, planes, table, self.
+
+A command is released only if the arm could still brake to a stop from it without any link
+crossing a plane, touching the table or an obstacle or itself, the TCP leaving the workspace, or
+a joint passing its limit. Otherwise the arm brakes along its current path — whose stopping
+point was checked one cycle earlier — and the hold says why. Inside a plane's slow-down band
+the speed caps shrink in proportion to the distance left.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from telesim_gui.core.motion.joint_limiter import JointLimiter
+from telesim_gui.core.twin.collision import CollisionModel
+
+MIN_SLOW_SCALE = 0.1  # inside a band the arm still creeps along, it does not freeze
+
+
+class SafetyFilter:
+    def __init__(self, limiter: JointLimiter, collision: CollisionModel):
+        self.limiter = limiter
+        self.collision = collision
+        self.proximity_scale = 1.0
+        self.blocked = 0
+
+    def step(self, q, v, q_target, gripper_command=None) -> tuple[np.ndarray, np.ndarray, str]:
+        q_c, v_c = self.limiter.step(q, v, q_target, self.proximity_scale)
+        q_stop = self.limiter.stop_point(q_c, v_c)
+        if not self.limiter.within_limits(q_stop):
+            reason = "a joint would pass its limit"
+        else:
+            verdict = self.collision.check(q_stop, gripper_command)
+            if verdict.safe:
+                self.proximity_scale = float(np.clip(verdict.plane_distance, MIN_SLOW_SCALE, 1.0))
+                return q_c, v_c, ""
+            reason = verdict.reason
+        self.blocked += 1
+        q_b, v_b = self.limiter.brake(q, v)
+        return q_b, v_b, reason
+
+    def settle(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """Decelerate to a hold (disengaged, watchdog, E-stop): the same braking, no target."""
+        return self.limiter.brake(q, v)

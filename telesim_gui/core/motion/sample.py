@@ -1,0 +1,28 @@
+"""What a pose source hands the pipeline: one timestamped 6-DoF sample (shared/specs/pose-stream.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+Frame = Literal["steamvr", "robot"]
+
+
+@dataclass(frozen=True)
+class PoseSample:
+    """One reading of a tracked device.
+
+    `t` is the sender's monotonic time (s), used for ordering and filtering; `received` is this
+    process's time.monotonic() when it arrived, used for latency. Quaternions are x, y, z, w.
+    """
+
+    t: float
+    position: np.ndarray  # (3,) metres, in `frame`
+    orientation: np.ndarray  # (4,) x, y, z, w
+    grip: float = 0.0  # 0 open … 1 closed
+    engage: bool = False  # the clutch button is held / toggled on
+    valid: bool = True  # tracking is good
+    frame: Frame = "robot"
+    received: float = field(default=0.0, compare=False)

@@ -1,0 +1,219 @@
+"""Is a configuration safe? Planes, table and obstacles, the robot against itself, the workspace.
+
+Checked on the twin's own collision shapes with PyBullet's distance queries, which cost about
+5 µs per link pair; the whole-robot self query costs over 1 ms on the real meshes, so only pairs
+that can meet are asked: not parent and child, not two links of the gripper, not a pair already
+touching at home (a mount, a cover), and not a pair that stayed far apart over many random
+configurations (the shoulder and the pedestal). The independent checker in the benchmark asks
+every pair, so a pair wrongly left out here would show up there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesim_gui.core.twin.bullet import p
+from telesim_gui.core.twin.gripper_geometry import finger_links
+from telesim_gui.core.twin.kinematics import ArmKinematics
+from telesim_gui.core.twin.world import TwinWorld
+
+SCENE_MARGIN = 0.005  # m kept between any link and the table or an obstacle
+SELF_MARGIN = 0.005  # m kept between two links of the robot
+FAR_APART = 0.15  # m: a pair never closer than this over the samples cannot meet in one step
+PLANE_THICKNESS = 10.0  # m: a safety plane is the face of a slab this deep
+REACH_PAST_TCP = 0.25  # m: fingers and links that stick out beyond the TCP
+QUERY_RANGE = 0.15  # m: distances beyond this are reported as this
+
+
+@dataclass(frozen=True)
+class Verdict:
+    safe: bool
+    reason: str = ""  # what would be hit, for the hold reason shown to people
+    plane_distance: float = np.inf  # the closest any link comes to an enabled plane (m)
+
+
+def _plane_slab(cid: int, point, normal) -> int:
+    """A half-space as a thick box whose top face lies on the plane, on its forbidden side."""
+    n = np.asarray(normal, dtype=float)
+    center = np.asarray(point, dtype=float) - n * PLANE_THICKNESS / 2
+    # Any rotation taking +z onto the normal will do: the slab is square across.
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, n)
+    s, c = np.linalg.norm(axis), float(np.dot(z, n))
+    if s < 1e-9:
+        quat = [0, 0, 0, 1] if c > 0 else [1, 0, 0, 0]
+    else:
+        angle = np.arctan2(s, c)
+        quat = [*(axis / s * np.sin(angle / 2)), np.cos(angle / 2)]
+    half = [50.0, 50.0, PLANE_THICKNESS / 2]
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+    return p.createMultiBody(0, shape, -1, center.tolist(), quat, physicsClientId=cid)
+
+
+class CollisionModel:
+    def __init__(self, world: TwinWorld, kin: ArmKinematics, *, samples: int = 300):
+        self.world, self.kin, self.cid, self.robot = world, kin, world.cid, world.robot
+        profile = world.profile
+        self.planes = [(pl.name, _plane_slab(self.cid, pl.point, pl.normal), pl.slow_band)
+                       for pl in profile.safety.planes if pl.enabled]
+        self.scene = []
+        if profile.safety.collision_world.include_table:
+            self.scene.append(("the table", world.objects["table"]))
+        self.scene += [(name.split(":", 1)[1], body) for name, body in world.objects.items()
+                       if name.startswith("obstacle:")]
+        self.workspace = profile.safety.workspace
+        self.names = {index: name for name, index in world.link_index.items()}
+        self.moving = self._moving_links()
+        self.geometric = [i for i in self.names if p.getCollisionShapeData(self.robot, i, physicsClientId=self.cid)]
+        self.moving_geometric = [i for i in self.geometric if i in self.moving]
+        self.pairs = self._pairs(samples)
+        self.levers = self._levers(samples=200)
+        g = profile.gripper
+        span = abs(g.command_max - g.command_min) or 1.0
+        self.gripper_lever = 0.15 * max((abs(j.closed - j.open) for j in g.joints), default=0.0) / span
+        self._build_items()
+        self.plane_items = [i for i, it in enumerate(self.items) if it[5] is not None]
+        bands = {name: band for name, _, band in self.planes}
+        self.plane_bands = {i: bands[self.items[i][5]] for i in self.plane_items}
+        self.recheck_within = np.array([self.plane_bands.get(i, it[3]) for i, it in enumerate(self.items)])
+
+    # --- which links and pairs ------------------------------------------------------------------
+    def _parent(self, link: int) -> int:
+        return -1 if link == -1 else p.getJointInfo(self.robot, link, physicsClientId=self.cid)[16]
+
+    def _moving_links(self) -> set[int]:
+        """Links that an arm joint moves: the first arm joint's child and everything below it."""
+        first = self.world.arm_indices[0]
+        moving = set()
+        for link in self.names:
+            walk = link
+            while walk != -1:
+                if walk == first:
+                    moving.add(link)
+                    break
+                walk = self._parent(walk)
+        return moving
+
+    def _pairs(self, samples: int) -> list[tuple[int, int]]:
+        # The gripper's own links (palm and fingers) touch by design when it closes.
+        gripper = set().union(*finger_links(self.world).values()) if self.world.profile.gripper.joints else set()
+        gripper |= {self._parent(self.world.joint_index[j.name]) for j in self.world.profile.gripper.joints}
+        candidates = []
+        for a in self.moving_geometric:
+            for b in self.geometric:
+                if b in self.moving and b <= a:
+                    continue  # each moving pair once
+                if self._parent(a) == b or self._parent(b) == a:
+                    continue
+                if a in gripper and b in gripper:
+                    continue
+                candidates.append((a, b))
+        self.kin.world.set_arm(self.kin.home)
+        touching_at_home = {pr for pr in candidates if self._pair_distance(pr, SELF_MARGIN) < SELF_MARGIN}
+        candidates = [pr for pr in candidates if pr not in touching_at_home]
+        rng = np.random.default_rng(3)
+        closest = {pr: np.inf for pr in candidates}
+        for _ in range(samples):
+            self.world.set_arm(rng.uniform(self.kin.lower, self.kin.upper))
+            for pr in candidates:
+                if closest[pr] > FAR_APART:
+                    closest[pr] = min(closest[pr], self._pair_distance(pr, FAR_APART))
+        self.world.set_arm(self.kin.home)
+        self.excluded_at_home = sorted(touching_at_home)
+        return [pr for pr in candidates if closest[pr] <= FAR_APART]
+
+    def _levers(self, samples: int) -> np.ndarray:
+        """How far any point of the robot moves per unit of each joint's travel (m/rad).
+
+        For a revolute joint: the farthest the TCP gets from that joint over random
+        configurations, plus room for links that reach past the TCP (fingers, a wide palm);
+        for a prismatic joint, one. Summed over joints this bounds the motion of every link.
+        """
+        rng = np.random.default_rng(5)
+        joints = self.world.arm_indices
+        origins_link = [next(name for name, i in self.world.link_index.items() if i == j) for j in joints]
+        far = np.zeros(len(joints))
+        for _ in range(samples):
+            tcp, _ = self.kin.tcp_pose(rng.uniform(self.kin.lower, self.kin.upper))
+            for k, link in enumerate(origins_link):
+                origin, _ = self.world.link_pose(link)
+                far[k] = max(far[k], float(np.linalg.norm(tcp - origin)))
+        self.world.set_arm(self.kin.home)
+        types = [p.getJointInfo(self.robot, j, physicsClientId=self.cid)[2] for j in joints]
+        return np.array([1.0 if t == p.JOINT_PRISMATIC else f + REACH_PAST_TCP for t, f in zip(types, far, strict=True)])
+
+    def _pair_distance(self, pair, threshold: float) -> float:
+        pts = p.getClosestPoints(self.robot, self.robot, threshold, pair[0], pair[1], physicsClientId=self.cid)
+        return min((pt[8] for pt in pts), default=np.inf)
+
+    # --- the check ------------------------------------------------------------------------------
+    def _build_items(self) -> None:
+        """Every distance the check needs: (link A, body B, link B, margin, what it is)."""
+        items = []
+        for name, body, _band in self.planes:
+            items += [(link, body, -1, 0.0, f"the safety plane '{name}'", name) for link in self.moving_geometric]
+        for name, body in self.scene:
+            items += [(link, body, -1, SCENE_MARGIN, name, None) for link in self.moving_geometric]
+        items += [(a, self.robot, b, SELF_MARGIN, self.names[b], None) for a, b in self.pairs]
+        self.items = items
+        self.distance = np.full(len(items), QUERY_RANGE)
+        self.due = np.zeros(len(items))  # travel at which each distance must be asked again
+        self.travel = 0.0
+        self.last_q = None
+
+    def invalidate(self) -> None:
+        """Forget what is known: the robot was moved by something other than check()."""
+        self.due[:] = 0.0
+        self.last_q = None
+
+    def _advance(self, q, gripper_command) -> None:
+        """Add how far any point of the robot can have moved since the last check."""
+        q = np.asarray(q, dtype=float)
+        g = 0.0 if gripper_command is None else float(gripper_command)
+        if self.last_q is None:
+            self.travel += 1e9  # unknown: every distance is asked again
+        else:
+            dq = np.abs(q - self.last_q[0])
+            self.travel += float(dq @ self.levers) + abs(g - self.last_q[1]) * self.gripper_lever
+        self.last_q = (q.copy(), g)
+
+    def check(self, q, gripper_command: float | None = None) -> Verdict:
+        """Set the twin to q (and the gripper) and say whether it is safe, and how close to planes.
+
+        A distance already known to be large is not asked again until the robot can have moved
+        that far (levers × joint travel), so a cycle away from everything costs a few queries.
+        """
+        self._advance(q, gripper_command)
+        self.world.set_arm(q)
+        if gripper_command is not None:
+            self.world.set_gripper(gripper_command)
+        tcp, _ = self.kin.tcp_pose()
+        if not self.workspace.contains(tcp):
+            return Verdict(False, "the TCP would leave the workspace box")
+        cid, robot, travel = self.cid, self.robot, self.travel
+        for i in np.flatnonzero(self.due <= travel):
+            link, body, other, margin, what, _plane = self.items[i]
+            pts = p.getClosestPoints(robot, body, QUERY_RANGE, link, other, physicsClientId=cid)
+            d = min((pt[8] for pt in pts), default=QUERY_RANGE)
+            self.distance[i] = d
+            # Ask again once the link could be inside the margin — for a plane, inside its slow
+            # band, so the slow-down always works from a measured distance, never a guess.
+            self.due[i] = travel + max(d - self.recheck_within[i], 0.0)
+            if d < margin:
+                self.due[i] = 0.0  # ask again next time: the command will change
+                verb = "cross" if margin == 0.0 else "touch"
+                return Verdict(False, f"{self.names[link]} would {verb} {what}")
+        return Verdict(True, "", self._plane_ratio(travel))
+
+    def _plane_ratio(self, travel: float) -> float:
+        """(distance to the nearest plane / its slow band); 1 or more outside every band.
+
+        A plane distance not asked this cycle is known to be outside its band (see check)."""
+        ratio = np.inf
+        for i in self.plane_items:
+            band = self.plane_bands[i]
+            if band > 0 and self.due[i] <= travel + 1e-12:
+                ratio = min(ratio, self.distance[i] / band)
+        return ratio
