@@ -63,7 +63,7 @@ controller_mapping:
   origin: headset
   origin_offset: [0.0, 0.25, 0.0]
   scale: 1.0
-input_filter: {enabled: true, min_cutoff: 1.0, beta: 40.0, d_cutoff: 1.0}
+input_filter: {enabled: true, min_cutoff: 2.0, beta: 20.0, d_cutoff: 1.0}  # tuned with `telesim-gui bench`
 task:
   table: {center: [0.58, -0.04, -0.26], size: [0.44, 0.8, 0.04]}
   # Measured in the twin: the open fingers of this URDF's gripper are 46.2 mm apart, so a 5 cm

@@ -33,11 +33,13 @@ gripper:
   kind: t42
   # One command per finger in degrees (0 open ... 115 closed), as the firmware takes it; the
   # twin spreads a finger's angle over its proximal and distal joints like the tendon does.
+  # Fully closed on nothing, the fingertips meet 1-2 mm apart (measured in the twin): closing
+  # further would drive one finger through the other.
   joints:
-    - {name: t42_left_proximal_joint, open: 0.0, closed: 1.2, finger: left}
-    - {name: t42_left_distal_joint, open: 0.0, closed: 0.8, finger: left}
-    - {name: t42_right_proximal_joint, open: 0.0, closed: 1.2, finger: right}
-    - {name: t42_right_distal_joint, open: 0.0, closed: 0.8, finger: right}
+    - {name: t42_left_proximal_joint, open: 0.0, closed: 0.24, finger: left}
+    - {name: t42_left_distal_joint, open: 0.0, closed: 0.16, finger: left}
+    - {name: t42_right_proximal_joint, open: 0.0, closed: 0.24, finger: right}
+    - {name: t42_right_distal_joint, open: 0.0, closed: 0.16, finger: right}
   command_min: 0.0
   command_max: 115.0
   command_unit: deg
@@ -57,7 +59,7 @@ controller_mapping:
   origin: headset
   origin_offset: [0.0, 0.25, 0.0]
   scale: 1.0
-input_filter: {enabled: true, min_cutoff: 1.0, beta: 40.0, d_cutoff: 1.0}
+input_filter: {enabled: true, min_cutoff: 2.0, beta: 20.0, d_cutoff: 1.0}  # tuned with `telesim-gui bench`
 task:
   table: {center: [0.0, 0.25, -0.08], size: [1.49, 0.8, 0.08]}
   cube_size: 0.05

@@ -125,8 +125,8 @@ class InputFilter(Section):
     """One Euro filter parameters (Casiez et al., 2012); enabled: false passes samples through."""
 
     enabled: bool = True
-    min_cutoff: Positive = 1.0
-    beta: NonNegative = 0.5
+    min_cutoff: Positive = 2.0  # Hz at rest: jitter below this passes
+    beta: NonNegative = 20.0  # Hz per m/s (per rad/s): how fast the cutoff opens with speed
     d_cutoff: Positive = 1.0
 
 

@@ -18,7 +18,7 @@ MAX_STEP = 0.2  # rad per iteration
 
 
 class IkTracker:
-    def __init__(self, kin: ArmKinematics, iterations: int = 2, damping: float = 0.01,
+    def __init__(self, kin: ArmKinematics, iterations: int = 1, damping: float = 0.01,
                  singular_damping: float = 0.08, manipulability_threshold: float = 0.002,
                  nullspace_gain: float = 0.02):
         self.kin = kin

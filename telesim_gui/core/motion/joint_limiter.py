@@ -32,6 +32,8 @@ class JointLimiter:
         self.amax = np.array([j.acceleration for j in joints])
         self.speed_scale = profile.safety.speed_scale
         self.prev_target: np.ndarray | None = None
+        self.v_ff = np.zeros(len(joints))
+        self.cycles_since_change = 0
 
     def step(self, q, v, q_target, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
         """One period towards a (moving) q_target: (q, v) after it, inside every cap.
@@ -42,9 +44,18 @@ class JointLimiter:
         """
         dt, a = self.dt, self.amax
         vmax = self.vmax * self.speed_scale * scale
-        prev = self.prev_target if self.prev_target is not None else q_target
-        self.prev_target = np.array(q_target, dtype=float)
-        v_ff = np.clip((q_target - prev) / dt, -vmax, vmax)
+        # Targets change when a sample arrives (90 Hz from a VR tracker), not every cycle: the
+        # target's velocity is its last change over the time that change took, held between
+        # samples — per cycle it would be a spike then zeros, and the arm would lag behind.
+        q_target = np.asarray(q_target, dtype=float)
+        self.cycles_since_change += 1
+        if self.prev_target is None:
+            self.v_ff = np.zeros_like(q_target)
+        elif np.any(q_target != self.prev_target):
+            self.v_ff = (q_target - self.prev_target) / (self.cycles_since_change * dt)
+            self.cycles_since_change = 0
+        self.prev_target = q_target.copy()
+        v_ff = np.clip(self.v_ff, -vmax, vmax)
         err = q_target - q
         v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, braking_speed(np.abs(err), a, dt))
         v_des = np.clip(v_ff + v_fb, -vmax, vmax)
@@ -57,6 +68,7 @@ class JointLimiter:
     def forget_target(self) -> None:
         """The target jumps (re-engaged, another source): do not read its jump as a velocity."""
         self.prev_target = None
+        self.cycles_since_change = 0
 
     def brake(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         """One period of stopping along the current direction (every joint slows in proportion,

@@ -32,6 +32,9 @@ from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 
 DEFAULT_RATE_HZ = 500.0
+MAX_SAMPLE_GAP_S = 0.05  # samples further apart than this give no velocity to carry forward
+VELOCITY_CUTOFF_HZ = 4.0
+EXTRAPOLATE_MAX_S = 1 / 60  # carry the hand forward at most this long past its last sample
 
 
 @dataclass
@@ -86,6 +89,9 @@ class MotionPipeline:
         self.counters = PipelineCounters()
         self.times = StageTimes()
         self._last_sample: PoseSample | None = None
+        self._hand_prev: tuple[float, np.ndarray] | None = None
+        self._hand_v = np.zeros(3)
+        self._hand_at = 0.0
         self._last_reason = ""
 
     # --- E-stop ----------------------------------------------------------------------------------
@@ -96,6 +102,28 @@ class MotionPipeline:
 
     def reset_estop(self) -> None:
         self.estopped = False
+
+    # --- between samples ------------------------------------------------------------------------
+    def _hand_velocity(self, t: float, position) -> None:
+        prev = self._hand_prev
+        self._hand_prev = (t, np.array(position))
+        if prev is None or not 0.0 < t - prev[0] <= MAX_SAMPLE_GAP_S:
+            self._hand_v = np.zeros(3)
+            return
+        # Smoothed: a difference of two noisy samples would carry the jitter forward, doubled.
+        dt = t - prev[0]
+        alpha = 1.0 - np.exp(-dt * 2 * np.pi * VELOCITY_CUTOFF_HZ)
+        self._hand_v = self._hand_v + alpha * ((position - prev[1]) / dt - self._hand_v)
+
+    def _hand_now(self, now: float) -> np.ndarray:
+        """The hand position carried forward from the last sample at its measured velocity.
+
+        A tracker at 90 Hz changes the target every 5–6 cycles; followed as steps, the
+        acceleration caps turn each step into lag (34 ms measured on figure8). Carried forward
+        for at most one sample gap, the target moves every cycle instead.
+        """
+        ahead = min(max(now - self._hand_at, 0.0), EXTRAPOLATE_MAX_S)
+        return self.hand[0] + self._hand_v * ahead
 
     # --- one cycle -------------------------------------------------------------------------------
     def _take(self, sample: PoseSample, now: float) -> None:
@@ -108,11 +136,13 @@ class MotionPipeline:
             self.counters.jumps += 1
             self.clutch.release("a jump in the tracked pose: engage again")
             self.filter.reset()
-            self.hand = None
+            self.hand, self._hand_prev, self._hand_v = None, None, np.zeros(3)
             return
         self.watchdog.feed(now)
         position, orientation = self.filter.filter(clean.t, clean.position, clean.orientation)
+        self._hand_velocity(clean.t, position)
         self.hand = (position, orientation)
+        self._hand_at = now
         self.grip = clean.grip
         was_engaged = self.clutch.engaged
         tcp_p, tcp_q = self.kin.tcp_pose(self.q)
@@ -140,7 +170,7 @@ class MotionPipeline:
             q_new, v_new = self.safety.settle(self.q, self.v)
             t2 = t1
         else:
-            target_p, target_q = self.clutch.target(*self.hand)
+            target_p, target_q = self.clutch.target(self._hand_now(now), self.hand[1])
             q_target = self.ik.track(self.q, target_p, target_q)
             if not np.all(np.isfinite(q_target)):
                 q_target, reason = self.q, "IK failed: holding"

@@ -31,6 +31,7 @@ class ScriptPose:
     valid: bool = True
     garbage: str = ""  # "nan", "inf", "zero-quat": what this sample is corrupted with
     clean_offset: np.ndarray | None = None  # the intended pose, without noise or teleports
+    clean_rotation: np.ndarray | None = None
 
 
 def _axis_angle(axis, angle) -> np.ndarray:
@@ -82,7 +83,7 @@ class Noisy(Script):
         noise = self.rng.normal(0, 0.003, 3)
         wobble = _axis_angle(self.rng.normal(size=3) + 1e-9, math.radians(self.rng.normal(0, 1.0)))
         return ScriptPose(base.offset + noise, quat_multiply(wobble, base.rotation), base.grip, base.engage,
-                          clean_offset=base.offset)
+                          clean_offset=base.offset, clean_rotation=base.rotation)
 
 
 class Dropout(Script):
@@ -199,10 +200,12 @@ class ScriptedSource(PoseSource):
         return PoseSample(t=t, position=position, orientation=orientation, grip=pose.grip, engage=pose.engage,
                           valid=pose.valid, frame="robot", received=self.start + t)
 
-    def clean_target(self, t: float) -> np.ndarray:
+    def clean_target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Where the script means the hand to be at time t (no noise, no teleports)."""
         pose = self.script.pose(t)
-        return self.origin_p + (pose.clean_offset if pose.clean_offset is not None else pose.offset)
+        offset = pose.clean_offset if pose.clean_offset is not None else pose.offset
+        rotation = pose.clean_rotation if pose.clean_rotation is not None else pose.rotation
+        return self.origin_p + offset, quat_multiply(rotation, self.origin_q)
 
     def latest(self) -> PoseSample | None:
         if self.start is None:

@@ -115,7 +115,7 @@ def _draft(urdf: Path, model: UrdfModel, chain, grippers, tcp_link, base_link, n
         # The experimenter stands behind the arm facing its +x: SteamVR -z is forward, -x is left.
         "controller_mapping": {"axes": ["-z", "-x", "y"], "rotation": [0.0, 0.0, 0.0, 1.0], "origin": "headset",
                                "origin_offset": [0.0, 0.25, 0.0], "scale": 1.0},
-        "input_filter": {"enabled": True, "min_cutoff": 1.0, "beta": 0.5, "d_cutoff": 1.0},
+        "input_filter": {"enabled": True, "min_cutoff": 2.0, "beta": 20.0, "d_cutoff": 1.0},
         "task": {"table": table, "cube_size": cube, "cube_mass": 0.03, "cubes": cubes,
                  "target": {"xy": target, "margin": 0.02}},
     }

@@ -78,6 +78,9 @@ class CollisionModel:
         bands = {name: band for name, _, band in self.planes}
         self.plane_bands = {i: bands[self.items[i][5]] for i in self.plane_items}
         self.recheck_within = np.array([self.plane_bands.get(i, it[3]) for i, it in enumerate(self.items)])
+        self.band_of_item = np.array([self.plane_bands.get(i, 1.0) or 1.0 for i in range(len(self.items))])
+        self.plane_mask = np.array([i in self.plane_bands and self.plane_bands[i] > 0 for i in range(len(self.items))],
+                                   dtype=bool)
 
     # --- which links and pairs ------------------------------------------------------------------
     def _parent(self, link: int) -> int:
@@ -211,9 +214,7 @@ class CollisionModel:
         """(distance to the nearest plane / its slow band); 1 or more outside every band.
 
         A plane distance not asked this cycle is known to be outside its band (see check)."""
-        ratio = np.inf
-        for i in self.plane_items:
-            band = self.plane_bands[i]
-            if band > 0 and self.due[i] <= travel + 1e-12:
-                ratio = min(ratio, self.distance[i] / band)
-        return ratio
+        asked = self.plane_mask & (self.due <= travel + 1e-12)
+        if not asked.any():
+            return np.inf
+        return float(np.min(self.distance[asked] / self.band_of_item[asked]))

@@ -141,8 +141,11 @@ class TwinWorld:
 
     # --- robot -----------------------------------------------------------------------------
     def set_arm(self, q) -> None:
-        for index, value in zip(self.arm_indices, q, strict=True):
-            p.resetJointState(self.robot, index, float(value), physicsClientId=self.cid)
+        # One batched call: resetJointState per joint costs ~10 µs each, and the 500 Hz loop
+        # sets the arm several times a cycle (IK, collision check).
+        if len(q) != len(self.arm_indices):
+            raise ValueError(f"{len(q)} joint values for {len(self.arm_indices)} arm joints")
+        p.resetJointStatesMultiDof(self.robot, self.arm_indices, [[float(v)] for v in q], physicsClientId=self.cid)
 
     def arm_positions(self) -> np.ndarray:
         states = p.getJointStates(self.robot, self.arm_indices, physicsClientId=self.cid)
@@ -153,9 +156,9 @@ class TwinWorld:
         g = self.profile.gripper
         span = g.command_max - g.command_min
         ratio = min(max((command - g.command_min) / span, 0.0), 1.0)
-        for gj, index in zip(g.joints, self.gripper_indices, strict=True):
-            value = gj.open + ratio * (gj.closed - gj.open)
-            p.resetJointState(self.robot, index, value, physicsClientId=self.cid)
+        if self.gripper_indices:
+            values = [[gj.open + ratio * (gj.closed - gj.open)] for gj in g.joints]
+            p.resetJointStatesMultiDof(self.robot, self.gripper_indices, values, physicsClientId=self.cid)
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         index = self.link_index[link]

@@ -1,0 +1,1 @@
+"""The pipeline benchmark: scripted runs, an independent audit of what was released, a baseline."""

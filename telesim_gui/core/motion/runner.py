@@ -1,0 +1,92 @@
+"""Runs the pipeline at its fixed rate in a worker thread and hands every command on.
+
+Deadlines are absolute (start + k·period), so one late cycle does not shift the rest; a cycle
+that overran is not repeated to "catch up", it is counted. Consumers get each command through a
+callback that must be quick (the renderer's latest-value setter, a queue put): no disk I/O here.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from telesim_gui.core.devices.pose_source import PoseSource
+from telesim_gui.core.motion.command import JointCommand
+from telesim_gui.core.motion.pipeline import MotionPipeline
+
+SWITCH_INTERVAL_S = 0.0005  # the GIL changes hands often enough for a 2 ms loop beside a GUI
+
+
+class PipelineRunner:
+    def __init__(self, pipeline: MotionPipeline, source: PoseSource,
+                 sinks: list[Callable[[JointCommand], None]] | None = None, clock=time.monotonic):
+        self.pipeline = pipeline
+        self.source = source
+        self.sinks = list(sinks or [])
+        self.clock = clock
+        self.period = pipeline.dt
+        self.cycles = 0
+        self.overruns = 0
+        self.cycle_s: list[float] = []  # time inside step(), per cycle
+        self.latency_s: list[float] = []  # sample arrival → its first command, per new sample
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.error: str | None = None
+        self.started_at: float | None = None
+        self.stopped_at: float | None = None
+
+    def start(self) -> None:
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        self._thread = threading.Thread(target=self._run, name="motion-pipeline", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    def run_for(self, seconds: float) -> None:
+        self.start()
+        self._stop.wait(seconds)
+        self.stop()
+
+    @property
+    def rate_hz(self) -> float:
+        if self.started_at is None or self.stopped_at is None or self.stopped_at <= self.started_at:
+            return 0.0
+        return self.cycles / (self.stopped_at - self.started_at)
+
+    def _run(self) -> None:
+        step, source, sinks = self.pipeline.step, self.source, self.sinks
+        start = self.started_at = self.clock()
+        last_sample = None
+        k = 0
+        try:
+            while not self._stop.is_set():
+                now = self.clock()
+                sample = source.latest()
+                cmd = step(sample, now - start)
+                done = self.clock()
+                self.cycle_s.append(done - now)
+                if sample is not None and sample is not last_sample:
+                    last_sample = sample
+                    self.latency_s.append(time.monotonic() - sample.received)
+                for sink in sinks:
+                    sink(cmd)
+                self.cycles += 1
+                k += 1
+                deadline = start + k * self.period
+                late = self.clock() - deadline
+                if late > 0:
+                    self.overruns += 1
+                    k = int(np.ceil((self.clock() - start) / self.period))
+                    continue
+                time.sleep(max(0.0, deadline - self.clock()))
+        except Exception as exc:  # the loop must say why it stopped, not die silently
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.stopped_at = self.clock()
