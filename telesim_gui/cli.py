@@ -28,6 +28,19 @@ def _parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command")
 
     sub.add_parser("robots", help="list robot profiles")
+    run = sub.add_parser("run", help="drive the twin from a pose source through the safety pipeline")
+    run.add_argument("--headless", action="store_true", help="no window (the only mode of `run` so far)")
+    run.add_argument("--robot", dest="run_robot", default=None, help="profile name or YAML file")
+    run.add_argument("--source", required=True, help="script:NAME or udp://HOST:PORT?id=ID")
+    run.add_argument("--duration", type=float, help="seconds (default: until Ctrl+C)")
+    run.add_argument("--rate", type=float, default=500.0, help="pipeline rate, Hz")
+    run.add_argument("--commands-csv", type=Path, help="write every released command here")
+    bench = sub.add_parser("bench", help="benchmark the pipeline on every built-in script")
+    bench.add_argument("--robot", dest="bench_robot", default=None)
+    bench.add_argument("--rate", type=float, default=500.0)
+    bench.add_argument("--duration", type=float, default=10.0, help="seconds per script")
+    bench.add_argument("--scripts", help="comma-separated subset of the built-in scripts")
+    bench.add_argument("--json", action="store_true")
     robot = sub.add_parser("robot", help="check or create a robot profile")
     robot_sub = robot.add_subparsers(dest="robot_command", required=True)
     check = robot_sub.add_parser("check", help="validate a profile and report what the arm can reach")
@@ -108,6 +121,90 @@ def cmd_robot_new(args) -> int:
     return EXIT_OK
 
 
+def _load_or_bad(ref):
+    from telesim_gui.core.config.problems import ProfileInvalid
+    from telesim_gui.core.config.registry import DEFAULT_PROFILE, load_profile
+
+    try:
+        return load_profile(ref or DEFAULT_PROFILE, deep=False), None
+    except ProfileInvalid as exc:
+        return None, _bad(str(p) for p in exc.problems)
+
+
+def cmd_run(args) -> int:
+    if not args.headless:
+        return _bad(["run: only --headless is available so far; the window is `telesim-gui` itself"])
+    if not args.rate > 0 or (args.duration is not None and not args.duration > 0):
+        return _bad(["run: --rate and --duration must be positive"])
+    loaded, code = _load_or_bad(args.run_robot)
+    if loaded is None:
+        return code
+    from telesim_gui.core.devices.sources import open_source
+    from telesim_gui.core.motion.command_log import CommandCsvWriter
+    from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
+    from telesim_gui.core.motion.runner import PipelineRunner
+
+    pipeline = MotionPipeline(loaded, PipelineSettings(rate_hz=args.rate))
+    try:
+        source = open_source(args.source, loaded.profile, pipeline.kin.tcp_pose(pipeline.kin.home))
+    except ValueError as exc:
+        pipeline.close()
+        return _bad([str(exc)])
+    sinks, writer = [], None
+    if args.commands_csv:
+        try:
+            writer = CommandCsvWriter(args.commands_csv, loaded.profile.arm.joint_names)
+        except OSError as exc:
+            pipeline.close()
+            return _bad([f"{args.commands_csv}: cannot be written ({exc.strerror})"])
+        sinks.append(writer)
+    runner = PipelineRunner(pipeline, source, sinks)
+    try:
+        source.connect()
+    except OSError as exc:
+        pipeline.close()
+        print(f"{args.source}: cannot be opened ({exc})", file=sys.stderr)
+        return EXIT_FAILURE
+    try:
+        runner.run_for(args.duration if args.duration else float("inf"))
+    except KeyboardInterrupt:
+        runner.stop()
+    finally:
+        source.close()
+        if writer:
+            writer.close()
+    c = pipeline.counters
+    rejected = {k: v for k, v in pipeline.guard.counts.items() if v and k != "jump"}
+    print(f"{loaded.label}: {runner.cycles} commands at {runner.rate_hz:.1f} Hz from {args.source}; "
+          f"holds {c.holds}, jumps {c.jumps}, watchdog {c.watchdog_trips}, rejected {sum(rejected.values())}"
+          + (f" ({', '.join(f'{k} {v}' for k, v in rejected.items())})" if rejected else "")
+          + (f"; wrote {writer.rows} rows to {args.commands_csv}" if writer else ""))
+    pipeline.close()
+    if runner.error:
+        print(f"the pipeline stopped: {runner.error}", file=sys.stderr)
+        return EXIT_FAILURE
+    return EXIT_OK
+
+
+def cmd_bench(args) -> int:
+    from telesim_gui.core.bench.pipeline_bench import bench, format_bench
+    from telesim_gui.core.motion.scripts import SCRIPTS
+
+    if not args.rate > 0 or not args.duration > 0:
+        return _bad(["bench: --rate and --duration must be positive"])
+    scripts = args.scripts.split(",") if args.scripts else None
+    unknown = [s for s in scripts or [] if s not in SCRIPTS]
+    if unknown:
+        return _bad([f"bench: --scripts: unknown script(s) {', '.join(unknown)} (built-in: {', '.join(SCRIPTS)})"])
+    loaded, code = _load_or_bad(args.bench_robot)
+    if loaded is None:
+        return code
+    result = bench(loaded, args.rate, args.duration, scripts,
+                   progress=None if args.json else (lambda m: print(f"  running {m}…", file=sys.stderr)))
+    print(json.dumps(result, indent=2) if args.json else format_bench(result))
+    return EXIT_OK
+
+
 def cmd_gui(args) -> int:
     from telesim_gui.ui.app import run_gui
 
@@ -119,6 +216,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "robots":
             return cmd_robots(args)
+        if args.command == "run":
+            return cmd_run(args)
+        if args.command == "bench":
+            return cmd_bench(args)
         if args.command == "robot":
             return cmd_robot_check(args) if args.robot_command == "check" else cmd_robot_new(args)
         return cmd_gui(args)

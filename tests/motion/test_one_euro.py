@@ -44,7 +44,7 @@ def test_jitter_at_rest_is_reduced_at_least_three_times():
 
 
 def _ramp_lag(beta: float, speed: float = 0.5) -> float:
-    f = PoseFilter(InputFilter(beta=beta))
+    f = PoseFilter(InputFilter(min_cutoff=1.0, beta=beta))
     for i in range(180):
         t = i / RATE
         x, _ = f.filter(t, [speed * t, 0.0, 0.0], IDENTITY)

@@ -10,6 +10,7 @@ import numpy as np
 from telesim_gui.core.bench.audit import CommandAudit
 from telesim_gui.core.bench.baseline import NaiveBaseline
 from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.devices.sources import open_source
 from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.runner import PipelineRunner
 from telesim_gui.core.motion.scripts import SCRIPTS, ScriptedSource
@@ -29,18 +30,10 @@ class Run:
     holds: int
 
 
-def outward_direction(loaded: LoadedProfile, home_tcp) -> np.ndarray:
-    """Horizontal direction from the robot's base to its TCP at home: 'away from the robot'."""
-    d = np.asarray(home_tcp, float)[:2] - np.asarray(loaded.profile.model.base.xyz[:2])
-    d = np.array([*d, 0.0])
-    n = np.linalg.norm(d)
-    return d / n if n > 1e-6 else np.array([1.0, 0.0, 0.0])
-
-
 def run_script(loaded: LoadedProfile, name: str, duration: float, rate_hz: float, baseline: bool) -> Run:
     engine = NaiveBaseline(loaded, rate_hz) if baseline else MotionPipeline(loaded, PipelineSettings(rate_hz=rate_hz))
     home_p, home_q = engine.kin.tcp_pose(np.array(loaded.profile.arm.home, float))
-    source = ScriptedSource(name, home_p, home_q, outward_direction(loaded, home_p))
+    source = open_source(f"script:{name}", loaded.profile, (home_p, home_q))
     commands: list = []
     runner = PipelineRunner(engine, source, sinks=[commands.append])
     source.connect()

@@ -13,9 +13,13 @@ from telesim_gui.core.config.profile import RobotProfile
 
 
 def braking_speed(distance, accel, dt):
-    """Largest speed that can still stop within `distance` decelerating at `accel` per step."""
+    """A speed that can still stop within `distance` decelerating at `accel` per step.
+
+    The exact discrete bound is a·dt·(√(1/4 + 2d/(a·dt²)) − 1/2) when v is a whole number of
+    a·dt steps; in between it overshoots by up to a few µm, so 3/4 is used instead (checked
+    numerically from 0.1 µm to 1 m in the tests)."""
     distance = np.maximum(distance, 0.0)
-    return accel * dt * (np.sqrt(0.25 + 2.0 * distance / (accel * dt * dt)) - 0.5)
+    return np.maximum(accel * dt * (np.sqrt(0.25 + 2.0 * distance / (accel * dt * dt)) - 0.75), 0.0)
 
 
 class JointLimiter:
@@ -43,7 +47,7 @@ class JointLimiter:
         is followed at the caps, and nothing overshoots a limit.
         """
         dt, a = self.dt, self.amax
-        vmax = self.vmax * self.speed_scale * scale
+        vmax = self.vmax * self.speed_scale
         # Targets change when a sample arrives (90 Hz from a VR tracker), not every cycle: the
         # target's velocity is its last change over the time that change took, held between
         # samples — per cycle it would be a spike then zeros, and the arm would lag behind.
@@ -58,7 +62,9 @@ class JointLimiter:
         v_ff = np.clip(self.v_ff, -vmax, vmax)
         err = q_target - q
         v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, braking_speed(np.abs(err), a, dt))
-        v_des = np.clip(v_ff + v_fb, -vmax, vmax)
+        # `scale` (< 1 inside a plane's slow band) slows the motion itself, not just the caps:
+        # a hand moving at a tenth of the caps must slow down near a plane too.
+        v_des = np.clip((v_ff + v_fb) * scale, -vmax, vmax)
         v_des = np.minimum(v_des, braking_speed(self.upper - q, a, dt))
         v_des = np.maximum(v_des, -braking_speed(q - self.lower, a, dt))
         v_new = np.clip(v_des, v - a * dt, v + a * dt)

@@ -94,6 +94,20 @@ class MotionPipeline:
         self._hand_at = 0.0
         self._last_reason = ""
 
+    def reset(self) -> None:
+        """Back to home at rest, disengaged, every stage's memory cleared (a new trial)."""
+        self.q = self.kin.home.copy()
+        self.v = np.zeros_like(self.q)
+        self.clutch = ClutchState(self.settings.motion_scale)
+        self.guard.reset()
+        self.filter.reset()
+        self.watchdog.reset()
+        self.safety.limiter.forget_target()
+        self.collision.invalidate()
+        self.hand, self.grip = None, None
+        self._last_sample, self._last_reason = None, ""
+        self._hand_prev, self._hand_v, self._hand_at = None, np.zeros(3), 0.0
+
     # --- E-stop ----------------------------------------------------------------------------------
     def estop(self) -> None:
         """Latch: no command tracks a target until reset_estop(), and the clutch lets go."""
