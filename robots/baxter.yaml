@@ -7,6 +7,8 @@ description: Rethink Robotics Baxter, right arm, electric parallel gripper (TELE
 model:
   urdf: example-robot-data:robots/baxter_description/urdf/baxter.urdf
   base: {xyz: [0.0, 0.0, 0.0], rpy: [0.0, 0.0, 0.0]}
+  # Its MoveIt SRDF: link pairs that are adjacent covers or can never meet are not checked.
+  srdf: example-robot-data:robots/baxter_description/srdf/baxter_manipulation.srdf
   # The idle arm rests in its home pose, out of the way (the driven arm's entries are ignored).
   rest_joints: {left_s0: 0.0, left_s1: -0.55, left_e0: 0.0, left_e1: 0.75, left_w0: 0.0, left_w1: 1.26, left_w2: 0.0,
                 right_s0: 0.0, right_s1: -0.55, right_e0: 0.0, right_e1: 0.75, right_w0: 0.0, right_w1: 1.26, right_w2: 0.0}
@@ -55,7 +57,7 @@ safety:
   speed_scale: 1.0
   planes:
     - {name: table, point: [0.0, 0.0, -0.24], normal: [0.0, 0.0, 1.0], slow_band: 0.03}
-  workspace: {min: [0.2, -0.9, -0.24], max: [1.2, 0.5, 0.6]}
+  workspace: {min: [0.2, -1.2, -0.24], max: [1.2, 0.6, 0.6]}
   collision_world: {include_table: true, obstacles: []}
 controller_mapping:
   axes: [-z, -x, y]
@@ -99,7 +101,7 @@ variants:
         - {name: l_gripper_l_finger_joint, open: 0.020833, closed: 0.0, finger: left}
         - {name: l_gripper_r_finger_joint, open: -0.020833, closed: 0.0, finger: right}
     safety:
-      workspace: {min: [0.2, -0.5, -0.24], max: [1.2, 0.9, 0.6]}
+      workspace: {min: [0.2, -0.6, -0.24], max: [1.2, 1.2, 0.6]}
     task:
       table: {center: [0.58, 0.04, -0.26], size: [0.44, 0.8, 0.04]}
       cubes:

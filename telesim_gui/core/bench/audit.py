@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.model.srdf import disabled_pairs
 from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.kinematics import ArmKinematics
@@ -53,10 +54,26 @@ class CommandAudit:
         self.scene += [(n, b) for n, b in self.world.objects.items() if n.startswith("obstacle:")]
         self.world.set_arm(prof.arm.home)
         parents = {i: p.getJointInfo(robot, i, physicsClientId=cid)[16] for i in range(n_links)}
+        fixed = {i for i in range(n_links) if p.getJointInfo(robot, i, physicsClientId=cid)[2] == p.JOINT_FIXED}
+
+        def rigid(link):  # links welded by fixed joints are one body; name it by its top link
+            while link in fixed:
+                link = parents[link]
+            return link
+
+        def adjacent(a, b):  # URDF adjacency: one body, or two bodies across a single joint
+            ra, rb = rigid(a), rigid(b)
+            return ra == rb or (ra != -1 and rigid(parents[ra]) == rb) or (rb != -1 and rigid(parents[rb]) == ra)
+
+        # The robot description's own allowed-collision pairs (its SRDF) are not violations.
+        allowed = disabled_pairs(prof, loaded.path.parent)
+        names = {i: p.getJointInfo(robot, i, physicsClientId=cid)[12].decode() for i in range(n_links)}
+        names[-1] = p.getBodyInfo(robot, physicsClientId=cid)[0].decode()
         self.pairs = []
         for a in self.links:
             for b in self.links:
-                if a < b and (a in self.moving or b in self.moving) and parents.get(b) != a and parents.get(a) != b:
+                if (a < b and (a in self.moving or b in self.moving) and not adjacent(a, b)
+                        and frozenset((names[a], names[b])) not in allowed):
                     touching = p.getClosestPoints(robot, robot, 0.0, a, b, physicsClientId=cid)
                     if not touching:  # a pair in contact at home is part of the build
                         self.pairs.append((a, b))

@@ -117,6 +117,13 @@ def check_against_model(profile: RobotProfile, profile_path: Path, file: str) ->
     if extra > 0:
         problems.append(Problem(file, "model.urdf", f"and {extra} more missing mesh files"))
     problems += [Problem(file, field, msg) for field, msg in profile.task.off_table()]
+    if profile.model.srdf:
+        from telesim_gui.core.model.srdf import SrdfError, disabled_pairs
+
+        try:
+            disabled_pairs(profile, profile_path.parent)
+        except (SrdfError, paths.UnresolvedPath) as exc:
+            problems.append(Problem(file, "model.srdf", str(exc)))
     if assembled.model is not None:
         problems += _joint_checks(profile, assembled.model, file)
         problems += _gripper_checks(profile, assembled.model, file)

@@ -33,6 +33,7 @@ class ModelSource(Section):
     urdf: str = Field(description="scheme:path (example-robot-data:, pybullet_data:, resources:) or a file")
     base: Pose = Pose()
     attachments: list[Attachment] = []
+    srdf: str | None = Field(None, description="SRDF whose <disable_collisions> pairs are never checked")
     rest_joints: dict[str, Real] = Field(
         {}, description="joints held still here unless the arm drives them (the idle arm of a two-arm robot)")
     link_colours: dict[str, Rgba] = Field(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from telesim_gui.core.motion.fastmath import clip
 from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.transforms import rotation_error
 
@@ -19,16 +20,22 @@ MAX_STEP = 0.2  # rad per iteration
 
 class IkTracker:
     def __init__(self, kin: ArmKinematics, iterations: int = 1, damping: float = 0.01,
-                 singular_damping: float = 0.08, manipulability_threshold: float = 0.002,
-                 nullspace_gain: float = 0.02):
+                 singular_damping: float = 0.1, condition_slow: float = 17.0, condition_stop: float = 30.0,
+                 nullspace_gain: float = 0.02, joint_step_cap=None):
+        """`condition_slow`/`condition_stop`: where damping starts to grow and where it is full
+        (MoveIt Servo's singularity thresholds). `joint_step_cap`: the most each joint's solution
+        may move per cycle — a little over what the caps let the arm follow, so that a
+        near-singular pose cannot make the target itself spike."""
         self.kin = kin
         self.iterations = iterations
         self.damping = damping
         self.singular_damping = singular_damping
-        self.w0 = manipulability_threshold
+        self.c_slow, self.c_stop = condition_slow, condition_stop
         self.k_null = nullspace_gain
+        self.joint_step_cap = None if joint_step_cap is None else np.asarray(joint_step_cap, float)
         self.position_error = 0.0
         self.angle_error = 0.0
+        self.condition = 1.0
 
     def track(self, q_seed, position, orientation) -> np.ndarray:
         q = np.array(q_seed, dtype=float)
@@ -41,16 +48,18 @@ class IkTracker:
             self.angle_error = float(np.linalg.norm(e_rot))
             J = np.vstack([jl, ja * ROTATION_WEIGHT])
             e = np.concatenate([e_pos, e_rot * ROTATION_WEIGHT])
-            JJt = J @ J.T
-            w = np.sqrt(max(np.linalg.det(JJt), 0.0))
-            lam2 = self.damping**2
-            if w < self.w0:
-                lam2 += (1.0 - w / self.w0) ** 2 * self.singular_damping**2
-            inv = np.linalg.inv(JJt + lam2 * np.eye(J.shape[0]))
-            J_pinv = J.T @ inv
+            sv = np.linalg.svd(J, compute_uv=False)
+            self.condition = float(sv[0] / max(sv[-1], 1e-12))
+            ramp = clip((self.condition - self.c_slow) / (self.c_stop - self.c_slow), 0.0, 1.0)
+            lam2 = self.damping**2 + (ramp * self.singular_damping) ** 2
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(J.shape[0]))
             dq = J_pinv @ e + (np.eye(n) - J_pinv @ J) @ (self.k_null * (self.kin.home - q))
+            if self.joint_step_cap is not None:
+                worst = float(np.max(np.abs(dq) / self.joint_step_cap))
+                if worst > 1.0:
+                    dq /= worst  # shrink the whole step: the direction (and the task) is kept
             norm = np.linalg.norm(dq)
             if norm > MAX_STEP:
                 dq *= MAX_STEP / norm
-            q = np.clip(q + dq, self.kin.lower, self.kin.upper)
+            q = clip(q + dq, self.kin.lower, self.kin.upper)
         return q

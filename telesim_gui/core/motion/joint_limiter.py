@@ -10,6 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from telesim_gui.core.config.profile import RobotProfile
+from telesim_gui.core.motion.fastmath import clip
+
+FEEDBACK_SHARE = 0.5
 
 
 def braking_speed(distance, accel, dt):
@@ -59,16 +62,19 @@ class JointLimiter:
             self.v_ff = (q_target - self.prev_target) / (self.cycles_since_change * dt)
             self.cycles_since_change = 0
         self.prev_target = q_target.copy()
-        v_ff = np.clip(self.v_ff, -vmax, vmax)
+        v_ff = clip(self.v_ff, -vmax, vmax)
         err = q_target - q
-        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, braking_speed(np.abs(err), a, dt))
+        # The gap closes along a braking curve at half the cap: the other half is left for
+        # the target's own acceleration, or a target accelerating near the cap makes the arm
+        # overshoot and swing (seen on Baxter, whose caps are 4 rad/s²).
+        v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, braking_speed(np.abs(err), FEEDBACK_SHARE * a, dt))
         # `scale` (< 1 inside a plane's slow band) slows the motion itself, not just the caps:
         # a hand moving at a tenth of the caps must slow down near a plane too.
-        v_des = np.clip((v_ff + v_fb) * scale, -vmax, vmax)
+        v_des = clip((v_ff + v_fb) * scale, -vmax, vmax)
         v_des = np.minimum(v_des, braking_speed(self.upper - q, a, dt))
         v_des = np.maximum(v_des, -braking_speed(q - self.lower, a, dt))
-        v_new = np.clip(v_des, v - a * dt, v + a * dt)
-        q_new = np.clip(q + v_new * dt, self.lower, self.upper)
+        v_new = clip(v_des, v - a * dt, v + a * dt)
+        q_new = clip(q + v_new * dt, self.lower, self.upper)
         return q_new, (q_new - q) / dt
 
     def forget_target(self) -> None:
@@ -87,7 +93,7 @@ class JointLimiter:
         v_new = v * k
         v_new = np.minimum(v_new, braking_speed(self.upper - q, self.amax, self.dt))
         v_new = np.maximum(v_new, -braking_speed(q - self.lower, self.amax, self.dt))
-        q_new = np.clip(q + v_new * self.dt, self.lower, self.upper)
+        q_new = clip(q + v_new * self.dt, self.lower, self.upper)
         return q_new, (q_new - q) / self.dt
 
     def stop_point(self, q, v) -> np.ndarray:
@@ -97,6 +103,3 @@ class JointLimiter:
             return q.copy()
         t_stop = float(np.max(speed / (2 * self.amax))) + self.dt / 2
         return q + v * t_stop
-
-    def within_limits(self, q) -> bool:
-        return bool(np.all(q >= self.lower - 1e-12) and np.all(q <= self.upper + 1e-12))

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.model.srdf import disabled_pairs
 from telesim_gui.core.motion.clutch import ClutchState
 from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.motion.frame_map import FrameMapper
@@ -32,6 +33,7 @@ from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 
 DEFAULT_RATE_HZ = 500.0
+IK_STEP_OVER_CAP = 1.5  # the IK solution may outrun the caps a little, never by much
 MAX_SAMPLE_GAP_S = 0.05  # samples further apart than this give no velocity to carry forward
 VELOCITY_CUTOFF_HZ = 4.0
 EXTRAPOLATE_MAX_S = 1 / 60  # carry the hand forward at most this long past its last sample
@@ -72,13 +74,15 @@ class MotionPipeline:
         self.dt = 1.0 / s.rate_hz
         self.world = TwinWorld(profile, loaded.urdf_path)
         self.kin = ArmKinematics(self.world)
-        self.collision = CollisionModel(self.world, self.kin)
+        self.collision = CollisionModel(self.world, self.kin,
+                                        disabled=disabled_pairs(profile, loaded.path.parent))
         self.mapper = FrameMapper(profile.controller_mapping)
         self.guard = InputGuard(s.max_jump_m, s.max_jump_deg)
         self.filter = PoseFilter(profile.input_filter)
         self.clutch = ClutchState(s.motion_scale)
         self.watchdog = Watchdog(s.watchdog_s)
-        self.ik = IkTracker(self.kin)
+        caps = np.array([j.velocity for j in profile.arm.joints]) * profile.safety.speed_scale
+        self.ik = IkTracker(self.kin, joint_step_cap=IK_STEP_OVER_CAP * caps * self.dt)
         self.safety = SafetyFilter(JointLimiter(profile, self.dt), self.collision)
         self.gripper = GripperMapper(profile.gripper)
         self.q = self.kin.home.copy()
@@ -92,6 +96,7 @@ class MotionPipeline:
         self._hand_prev: tuple[float, np.ndarray] | None = None
         self._hand_v = np.zeros(3)
         self._hand_at = 0.0
+        self._q_ik: np.ndarray | None = None
         self._last_reason = ""
 
     def reset(self) -> None:
@@ -107,6 +112,7 @@ class MotionPipeline:
         self.hand, self.grip = None, None
         self._last_sample, self._last_reason = None, ""
         self._hand_prev, self._hand_v, self._hand_at = None, np.zeros(3), 0.0
+        self._q_ik = None
 
     # --- E-stop ----------------------------------------------------------------------------------
     def estop(self) -> None:
@@ -181,13 +187,19 @@ class MotionPipeline:
             reason = self.clutch.released_by or "not engaged"
         if reason:
             self.safety.limiter.forget_target()
+            self._q_ik = None
             q_new, v_new = self.safety.settle(self.q, self.v)
             t2 = t1
         else:
             target_p, target_q = self.clutch.target(self._hand_now(now), self.hand[1])
-            q_target = self.ik.track(self.q, target_p, target_q)
+            # IK continues from its own last solution, not from the command: seeded from the
+            # command, the target would inherit the arm's motion, and the feed-forward of the
+            # target's velocity would feed the arm its own speed (a runaway, seen on Baxter).
+            seed = self.q if self._q_ik is None else self._q_ik
+            q_target = self.ik.track(seed, target_p, target_q)
             if not np.all(np.isfinite(q_target)):
                 q_target, reason = self.q, "IK failed: holding"
+            self._q_ik = q_target
             t2 = time.perf_counter()
             gripper_command = self.gripper.map(self.grip).position
             q_new, v_new, blocked = self.safety.step(self.q, self.v, q_target, gripper_command)

@@ -80,11 +80,10 @@ class PipelineRunner:
                 self.cycles += 1
                 k += 1
                 deadline = start + k * self.period
-                late = self.clock() - deadline
-                if late > 0:
+                if self.clock() > deadline:  # overran: skip to the next slot on the grid
                     self.overruns += 1
                     k = int(np.ceil((self.clock() - start) / self.period))
-                    continue
+                    deadline = start + k * self.period
                 time.sleep(max(0.0, deadline - self.clock()))
         except Exception as exc:  # the loop must say why it stopped, not die silently
             self.error = f"{type(exc).__name__}: {exc}"

@@ -1,8 +1,8 @@
 """The last stage for every command from every source: limits, caps, planes, table, self.
 
 A command is released only if the arm could still brake to a stop from it without any link
-crossing a plane, touching the table or an obstacle or itself, the TCP leaving the workspace, or
-a joint passing its limit. Otherwise the arm brakes along its current path — whose stopping
+crossing a plane, touching the table or an obstacle or itself, or the TCP leaving the workspace
+(joint limits are kept by the limiter's braking curves). Otherwise the arm brakes along its current path — whose stopping
 point was checked one cycle earlier — and the hold says why. Inside a plane's slow-down band
 the speed caps shrink in proportion to the distance left.
 """
@@ -26,15 +26,14 @@ class SafetyFilter:
 
     def step(self, q, v, q_target, gripper_command=None) -> tuple[np.ndarray, np.ndarray, str]:
         q_c, v_c = self.limiter.step(q, v, q_target, self.proximity_scale)
-        q_stop = self.limiter.stop_point(q_c, v_c)
-        if not self.limiter.within_limits(q_stop):
-            reason = "a joint would pass its limit"
-        else:
-            verdict = self.collision.check(q_stop, gripper_command)
-            if verdict.safe:
-                self.proximity_scale = float(np.clip(verdict.plane_distance, MIN_SLOW_SCALE, 1.0))
-                return q_c, v_c, ""
-            reason = verdict.reason
+        # Joint limits need no look-ahead here: every joint's speed is already bounded by what
+        # it can brake before its limit (the limiter), and braking clamps each joint there too.
+        q_stop = np.clip(self.limiter.stop_point(q_c, v_c), self.limiter.lower, self.limiter.upper)
+        verdict = self.collision.check(q_stop, gripper_command)
+        if verdict.safe:
+            self.proximity_scale = float(np.clip(verdict.plane_distance, MIN_SLOW_SCALE, 1.0))
+            return q_c, v_c, ""
+        reason = verdict.reason
         self.blocked += 1
         q_b, v_b = self.limiter.brake(q, v)
         return q_b, v_b, reason

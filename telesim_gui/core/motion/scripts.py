@@ -40,9 +40,14 @@ def _axis_angle(axis, angle) -> np.ndarray:
     return np.array([*(axis * math.sin(angle / 2)), math.cos(angle / 2)])
 
 
-def _figure8(t: float, period: float) -> tuple[np.ndarray, np.ndarray]:
+def _figure8(t: float, period: float, outward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A figure of eight across the arm (sideways and up-down), drifting a little towards the
+    base and never away from it: from a home pose near full stretch (Baxter's), moving outwards
+    would run the elbow straight into its singularity."""
     w = 2 * math.pi / period
-    offset = np.array([0.08 * math.sin(w * t), 0.05 * math.sin(2 * w * t), 0.02 * math.sin(w * t)])
+    side = np.cross([0.0, 0.0, 1.0], outward)
+    offset = (side * 0.08 * math.sin(w * t) + np.array([0.0, 0.0, 0.05 * math.sin(2 * w * t)])
+              - outward * 0.02 * (1 - math.cos(w * t)))
     return offset, _axis_angle((0, 0, 1), math.radians(10) * math.sin(w * t))
 
 
@@ -62,7 +67,8 @@ class Script:
         self.rng = np.random.default_rng(seed)
 
     def pose(self, t: float) -> ScriptPose:
-        offset, rotation = _figure8(t - ENGAGE_AT, self.period) if t >= ENGAGE_AT else (np.zeros(3), np.array([0, 0, 0, 1.0]))
+        offset, rotation = (_figure8(t - ENGAGE_AT, self.period, self.outward) if t >= ENGAGE_AT
+                            else (np.zeros(3), np.array([0, 0, 0, 1.0])))
         return ScriptPose(offset, rotation, grip=0.5 + 0.5 * math.sin(t), engage=_engaged(t, []),
                           clean_offset=offset)
 

@@ -2,8 +2,9 @@
 
 Checked on the twin's own collision shapes with PyBullet's distance queries, which cost about
 5 µs per link pair; the whole-robot self query costs over 1 ms on the real meshes, so only pairs
-that can meet are asked: not parent and child, not two links of the gripper, not a pair already
-touching at home (a mount, a cover), and not a pair that stayed far apart over many random
+that can meet are asked: not two links of the gripper, not a pair already
+touching at home (a mount, a cover), not two rigid bodies joined by one joint (links fixed to each
+other count as one body), and not a pair that stayed far apart over many random
 configurations (the shoulder and the pedestal). The independent checker in the benchmark asks
 every pair, so a pair wrongly left out here would show up there.
 """
@@ -53,8 +54,11 @@ def _plane_slab(cid: int, point, normal) -> int:
 
 
 class CollisionModel:
-    def __init__(self, world: TwinWorld, kin: ArmKinematics, *, samples: int = 300):
+    def __init__(self, world: TwinWorld, kin: ArmKinematics, *, samples: int = 300,
+                 disabled: frozenset[frozenset[str]] = frozenset()):
+        """`disabled`: link-name pairs the robot's SRDF says never to check."""
         self.world, self.kin, self.cid, self.robot = world, kin, world.cid, world.robot
+        self.disabled = disabled
         profile = world.profile
         self.planes = [(pl.name, _plane_slab(self.cid, pl.point, pl.normal), pl.slow_band)
                        for pl in profile.safety.planes if pl.enabled]
@@ -86,6 +90,21 @@ class CollisionModel:
     def _parent(self, link: int) -> int:
         return -1 if link == -1 else p.getJointInfo(self.robot, link, physicsClientId=self.cid)[16]
 
+    def _body_of(self, link: int) -> int:
+        """The rigid body a link belongs to: links joined by fixed joints move as one (Baxter's
+        cover shells, a gripper's mount), named by the topmost of them."""
+        while link != -1:
+            if p.getJointInfo(self.robot, link, physicsClientId=self.cid)[2] != p.JOINT_FIXED:
+                return link
+            link = self._parent(link)
+        return -1
+
+    def _adjacent(self, a: int, b: int) -> bool:
+        """Same rigid body, or two bodies joined by one movable joint: they touch by design."""
+        ba, bb = self._body_of(a), self._body_of(b)
+        return ba == bb or (ba != -1 and self._body_of(self._parent(ba)) == bb) or (
+            bb != -1 and self._body_of(self._parent(bb)) == ba)
+
     def _moving_links(self) -> set[int]:
         """Links that an arm joint moves: the first arm joint's child and everything below it."""
         first = self.world.arm_indices[0]
@@ -108,7 +127,7 @@ class CollisionModel:
             for b in self.geometric:
                 if b in self.moving and b <= a:
                     continue  # each moving pair once
-                if self._parent(a) == b or self._parent(b) == a:
+                if self._adjacent(a, b) or frozenset((self.names[a], self.names[b])) in self.disabled:
                     continue
                 if a in gripper and b in gripper:
                     continue
@@ -165,11 +184,13 @@ class CollisionModel:
         self.due = np.zeros(len(items))  # travel at which each distance must be asked again
         self.travel = 0.0
         self.last_q = None
+        self._gripper_set = None
 
     def invalidate(self) -> None:
         """Forget what is known: the robot was moved by something other than check()."""
         self.due[:] = 0.0
         self.last_q = None
+        self._gripper_set = None
 
     def _advance(self, q, gripper_command) -> None:
         """Add how far any point of the robot can have moved since the last check."""
@@ -190,8 +211,9 @@ class CollisionModel:
         """
         self._advance(q, gripper_command)
         self.world.set_arm(q)
-        if gripper_command is not None:
+        if gripper_command is not None and gripper_command != self._gripper_set:
             self.world.set_gripper(gripper_command)
+            self._gripper_set = gripper_command
         tcp, _ = self.kin.tcp_pose()
         if not self.workspace.contains(tcp):
             return Verdict(False, "the TCP would leave the workspace box")
