@@ -64,7 +64,7 @@ def test_orientation_speed_raises_the_cutoff_too():
         for i in range(60):
             _, q = f.filter(i / RATE, np.zeros(3), _about_z(2.0 * i / RATE))  # 2 rad/s
         return 2 * math.acos(min(1.0, abs(float(q @ _about_z(2.0 * 59 / RATE)))))
-    assert lag(5.0) < lag(0.0) / 3
+    assert lag(50.0) < lag(0.0) / 3  # beta 50 per m/s is 5 per rad/s (ROTATION_LEVER_M)
 
 
 def test_disabled_passes_through_unchanged():

@@ -13,6 +13,7 @@ from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.motion.fastmath import clip
 
 FEEDBACK_SHARE = 0.5
+FEEDFORWARD_TAU_S = 0.02
 
 
 def braking_speed(distance, accel, dt):
@@ -59,7 +60,11 @@ class JointLimiter:
         if self.prev_target is None:
             self.v_ff = np.zeros_like(q_target)
         elif np.any(q_target != self.prev_target):
-            self.v_ff = (q_target - self.prev_target) / (self.cycles_since_change * dt)
+            # Smoothed over ~20 ms: each new tracker sample also carries its jitter, and fed
+            # forward raw that jitter would become velocity.
+            measured = (q_target - self.prev_target) / (self.cycles_since_change * dt)
+            alpha = 1.0 - np.exp(-self.cycles_since_change * dt / FEEDFORWARD_TAU_S)
+            self.v_ff = self.v_ff + alpha * (measured - self.v_ff)
             self.cycles_since_change = 0
         self.prev_target = q_target.copy()
         v_ff = clip(self.v_ff, -vmax, vmax)

@@ -17,6 +17,8 @@ from telesim_gui.core.config.profile import InputFilter
 _TWO_PI = 2.0 * math.pi
 
 
+ROTATION_LEVER_M = 0.1
+
 def smoothing_factor(cutoff, dt: float):
     """alpha = 1 / (1 + tau/dt) with tau = 1 / (2π·cutoff); works on floats and arrays."""
     r = _TWO_PI * cutoff * dt
@@ -40,7 +42,11 @@ class PoseFilter:
     def __init__(self, params: InputFilter):
         self.enabled = params.enabled
         self.min_cutoff = float(params.min_cutoff)
-        self.beta = float(params.beta)  # per m/s for position, per rad/s for orientation
+        self.beta = float(params.beta)  # per m/s for position
+        # One beta in the profile: for rotation it is taken per rad/s of a point a hand's width
+        # (ROTATION_LEVER_M) from the wrist, or the tremor of a held controller (~1 rad/s of
+        # angular jitter at 90 Hz) would open the cutoff all the way and pass straight through.
+        self.beta_rotation = self.beta * ROTATION_LEVER_M
         self.d_cutoff = float(params.d_cutoff)
         self.reset()
 
@@ -87,7 +93,7 @@ class PoseFilter:
             q = -q
         step = 2.0 * math.acos(min(1.0, abs(float(q @ self._q_raw))))
         self._w_hat += a_d * (step / dt - self._w_hat)
-        a_q = smoothing_factor(self.min_cutoff + self.beta * self._w_hat, dt)
+        a_q = smoothing_factor(self.min_cutoff + self.beta_rotation * self._w_hat, dt)
         self._q_hat = slerp(self._q_hat, q, a_q)
         self._q_raw = q
 

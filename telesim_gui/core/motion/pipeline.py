@@ -33,6 +33,7 @@ from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 
 DEFAULT_RATE_HZ = 500.0
+HOLD_EPISODE_GAP_S = 0.25
 IK_STEP_OVER_CAP = 1.5  # the IK solution may outrun the caps a little, never by much
 MAX_SAMPLE_GAP_S = 0.05  # samples further apart than this give no velocity to carry forward
 VELOCITY_CUTOFF_HZ = 4.0
@@ -97,6 +98,7 @@ class MotionPipeline:
         self._hand_v = np.zeros(3)
         self._hand_at = 0.0
         self._q_ik: np.ndarray | None = None
+        self._last_blocked_at = -np.inf
         self._last_reason = ""
 
     def reset(self) -> None:
@@ -113,6 +115,7 @@ class MotionPipeline:
         self._last_sample, self._last_reason = None, ""
         self._hand_prev, self._hand_v, self._hand_at = None, np.zeros(3), 0.0
         self._q_ik = None
+        self._last_blocked_at = -np.inf
 
     # --- E-stop ----------------------------------------------------------------------------------
     def estop(self) -> None:
@@ -204,8 +207,12 @@ class MotionPipeline:
             gripper_command = self.gripper.map(self.grip).position
             q_new, v_new, blocked = self.safety.step(self.q, self.v, q_target, gripper_command)
             reason = reason or blocked
-            if blocked and not self._last_reason:
-                self.counters.holds += 1
+            if blocked:
+                # One episode per stretch of holds: pressing against a plane alternates hold and
+                # creep cycle by cycle, which is one hold to a person, not hundreds.
+                if now - self._last_blocked_at > HOLD_EPISODE_GAP_S:
+                    self.counters.holds += 1
+                self._last_blocked_at = now
         self.q, self.v = q_new, v_new
         self._last_reason = reason
         t3 = time.perf_counter()
