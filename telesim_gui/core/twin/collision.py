@@ -22,6 +22,9 @@ from telesim_gui.core.twin.world import TwinWorld
 
 SCENE_MARGIN = 0.005  # m kept between any link and the table or an obstacle
 SELF_MARGIN = 0.005  # m kept between two links of the robot
+# m kept from a safety plane: a distance query against a slab metres wide is only good to about
+# 0.1 mm (seen between two query ranges on Baxter's fingers), so "on the plane" is not "behind it"
+PLANE_MARGIN = 0.002
 FAR_APART = 0.15  # m: a pair never closer than this over the samples cannot meet in one step
 PLANE_THICKNESS = 10.0  # m: a safety plane is the face of a slab this deep
 REACH_PAST_TCP = 0.25  # m: fingers and links that stick out beyond the TCP
@@ -175,7 +178,8 @@ class CollisionModel:
         """Every distance the check needs: (link A, body B, link B, margin, what it is)."""
         items = []
         for name, body, _band in self.planes:
-            items += [(link, body, -1, 0.0, f"the safety plane '{name}'", name) for link in self.moving_geometric]
+            items += [(link, body, -1, PLANE_MARGIN, f"the safety plane '{name}'", name)
+                      for link in self.moving_geometric]
         for name, body in self.scene:
             items += [(link, body, -1, SCENE_MARGIN, name, None) for link in self.moving_geometric]
         items += [(a, self.robot, b, SELF_MARGIN, self.names[b], None) for a, b in self.pairs]
@@ -219,7 +223,7 @@ class CollisionModel:
             return Verdict(False, "the TCP would leave the workspace box")
         cid, robot, travel = self.cid, self.robot, self.travel
         for i in np.flatnonzero(self.due <= travel):
-            link, body, other, margin, what, _plane = self.items[i]
+            link, body, other, margin, what, plane = self.items[i]
             pts = p.getClosestPoints(robot, body, QUERY_RANGE, link, other, physicsClientId=cid)
             d = min((pt[8] for pt in pts), default=QUERY_RANGE)
             self.distance[i] = d
@@ -228,7 +232,7 @@ class CollisionModel:
             self.due[i] = travel + max(d - self.recheck_within[i], 0.0)
             if d < margin:
                 self.due[i] = 0.0  # ask again next time: the command will change
-                verb = "cross" if margin == 0.0 else "touch"
+                verb = "cross" if plane is not None else "touch"
                 return Verdict(False, f"{self.names[link]} would {verb} {what}")
         return Verdict(True, "", self._plane_ratio(travel))
 
