@@ -14,7 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from telesim_gui.core import paths
-from telesim_gui.core.model.urdf import UrdfError, UrdfModel, parse_urdf, resolve_package_uri
+from telesim_gui.core.model.urdf import (
+    UrdfError,
+    UrdfModel,
+    parse_urdf,
+    read_robot_xml,
+    resolve_package_uri,
+)
 
 # Elements a merged attachment keeps; <transmission> and <gazebo> mean nothing to the twin.
 _KEPT = ("link", "joint", "material")
@@ -56,22 +62,10 @@ def _resolve_meshes(root: ET.Element, urdf_dir: Path, which: str, out: Assembled
         mesh.set("filename", str(path.resolve()))
 
 
-def _read(path: Path) -> ET.Element:
-    if not path.is_file():
-        raise UrdfError(f"file not found: {path}")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise UrdfError(f"{path.name} is not valid XML ({exc})") from None
-    if root.tag != "robot":
-        raise UrdfError(f"{path.name} has no <robot> root element")
-    return root
-
-
 def assemble(name: str, urdf: Path, mounts: list[MountSpec], cache_dir: Path | None = None) -> AssembledModel:
     out = AssembledModel(urdf_path=None, model=None)
     try:
-        root = _read(urdf)
+        root = read_robot_xml(urdf)
     except UrdfError as exc:
         out.errors.append(("model.urdf", str(exc)))
         return out
@@ -80,7 +74,7 @@ def assemble(name: str, urdf: Path, mounts: list[MountSpec], cache_dir: Path | N
     for i, mount in enumerate(mounts):
         which = f"model.attachments[{i}]"
         try:
-            extra = _read(mount.urdf)
+            extra = read_robot_xml(mount.urdf)
         except UrdfError as exc:
             out.errors.append((f"{which}.urdf", str(exc)))
             continue

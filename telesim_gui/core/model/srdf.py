@@ -4,11 +4,11 @@ matrix): adjacent covers, links that can never meet. Baxter's ships with example
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from functools import cache
 from pathlib import Path
 
 from telesim_gui.core import paths
+from telesim_gui.core.model.urdf import read_robot_xml
 
 
 class SrdfError(ValueError):
@@ -17,12 +17,7 @@ class SrdfError(ValueError):
 
 @cache
 def _read(path: Path) -> frozenset[frozenset[str]]:
-    if not path.is_file():
-        raise SrdfError(f"SRDF file not found: {path}")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise SrdfError(f"{path.name} is not valid XML ({exc})") from None
+    root = read_robot_xml(path, "SRDF", SrdfError)
     return frozenset(frozenset((el.get("link1"), el.get("link2"))) for el in root.iter("disable_collisions")
                      if el.get("link1") and el.get("link2"))
 

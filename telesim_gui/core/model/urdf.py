@@ -89,16 +89,24 @@ def _opt_float(el: ET.Element | None, attr: str) -> float | None:
     return float(el.get(attr))
 
 
-def parse_urdf(path: Path) -> UrdfModel:
+def read_robot_xml(path: Path, kind: str = "URDF", error: type[ValueError] | None = None) -> ET.Element:
+    """The <robot> root of a URDF or SRDF file, or one clear error saying what is wrong with it."""
+    error = error or UrdfError
     path = Path(path)
     if not path.is_file():
-        raise UrdfError(f"URDF file not found: {path}")
+        raise error(f"{kind} file not found: {path}")
     try:
         root = ET.parse(path).getroot()
     except ET.ParseError as exc:
-        raise UrdfError(f"{path.name} is not valid XML ({exc})") from None
+        raise error(f"{path.name} is not valid XML ({exc})") from None
     if root.tag != "robot":
-        raise UrdfError(f"{path.name} has no <robot> root element")
+        raise error(f"{path.name} has no <robot> root element")
+    return root
+
+
+def parse_urdf(path: Path) -> UrdfModel:
+    path = Path(path)
+    root = read_robot_xml(path)
     links = [el.get("name") for el in root.findall("link")]
     joints: dict[str, UrdfJoint] = {}
     try:
