@@ -108,6 +108,7 @@ class PoseSource(abc.ABC):
         self._dropped: Counter[str] = Counter()
         self._state: SourceState = "disconnected"
         self._last_error: str | None = None
+        self._arrived = threading.Event()  # set by every publish; only the pipeline waits on it
 
     # --- the interface the pipeline and the GUI use ---
 
@@ -126,6 +127,21 @@ class PoseSource(abc.ABC):
         `sample.received`.
         """
         return self._latest.get()
+
+    def wait_for_sample(self, after: PoseSample | None, timeout: float) -> bool:
+        """Block until the newest sample is not `after`, or for `timeout` s: True if one came.
+
+        Lets the pipeline answer a sample the moment it arrives instead of at its next tick.
+        Meant for one waiter (the pipeline's thread).
+        """
+        deadline = time.monotonic() + timeout
+        while True:
+            self._arrived.clear()  # cleared before looking: a publish after the look sets it again
+            if self._latest.get() is not after:
+                return True
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not self._arrived.wait(remaining):
+                return self._latest.get() is not after
 
     def status(self) -> SourceStatus:
         with self._lock:
@@ -163,6 +179,7 @@ class PoseSource(abc.ABC):
             self._received += 1
         self._rate.record()
         self._latest.set(sample)
+        self._arrived.set()
 
     def _drop(self, reason: str) -> None:
         with self._lock:

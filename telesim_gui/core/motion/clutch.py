@@ -34,7 +34,11 @@ class ClutchState:
     def engaged(self) -> bool:
         return self.binding is not None
 
-    def update(self, engage: bool, hand_p, hand_q, tcp_p, tcp_q) -> None:
+    def binds_on(self, engage: bool) -> bool:
+        """Would update(engage, …) bind? The caller then needs the TCP pose, otherwise not."""
+        return engage and not self._button
+
+    def update(self, engage: bool, hand_p, hand_q, tcp_p=None, tcp_q=None) -> None:
         rising = engage and not self._button
         self._button = engage
         if not engage:

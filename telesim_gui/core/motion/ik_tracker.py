@@ -36,10 +36,10 @@ class IkTracker:
         self.position_error = 0.0
         self.angle_error = 0.0
         self.condition = 1.0
+        self._eye6 = np.eye(6)
 
     def track(self, q_seed, position, orientation) -> np.ndarray:
         q = np.array(q_seed, dtype=float)
-        n = len(q)
         for _ in range(self.iterations):
             jl, ja, pos, quat = self.kin.jacobian(q)
             e_pos = position - pos
@@ -48,12 +48,16 @@ class IkTracker:
             self.angle_error = float(np.linalg.norm(e_rot))
             J = np.vstack([jl, ja * ROTATION_WEIGHT])
             e = np.concatenate([e_pos, e_rot * ROTATION_WEIGHT])
-            sv = np.linalg.svd(J, compute_uv=False)
-            self.condition = float(sv[0] / max(sv[-1], 1e-12))
+            # The singular values of J are the square roots of J·Jᵀ's eigenvalues, and J·Jᵀ (6×6)
+            # is needed anyway: half the cost of an SVD of J.
+            JJt = J @ J.T
+            ev = np.linalg.eigvalsh(JJt)
+            self.condition = float(np.sqrt(max(ev[-1], 0.0) / max(ev[0], 1e-24)))
             ramp = clip((self.condition - self.c_slow) / (self.c_stop - self.c_slow), 0.0, 1.0)
             lam2 = self.damping**2 + (ramp * self.singular_damping) ** 2
-            J_pinv = J.T @ np.linalg.inv(J @ J.T + lam2 * np.eye(J.shape[0]))
-            dq = J_pinv @ e + (np.eye(n) - J_pinv @ J) @ (self.k_null * (self.kin.home - q))
+            J_pinv = J.T @ np.linalg.inv(JJt + lam2 * self._eye6)
+            pull = self.k_null * (self.kin.home - q)
+            dq = J_pinv @ e + pull - J_pinv @ (J @ pull)  # (I − J⁺J)·pull without the n×n matrix
             if self.joint_step_cap is not None:
                 worst = float(np.max(np.abs(dq) / self.joint_step_cap))
                 if worst > 1.0:

@@ -168,7 +168,8 @@ class MotionPipeline:
         self._hand_at = now
         self.grip = clean.grip
         was_engaged = self.clutch.engaged
-        tcp_p, tcp_q = self.kin.tcp_pose(self.q)
+        # Forward kinematics only when it binds: setting Baxter's 56 links costs ~30 µs a call.
+        tcp_p, tcp_q = self.kin.tcp_pose(self.q) if self.clutch.binds_on(clean.engage) else (None, None)
         self.clutch.update(clean.engage, position, orientation, tcp_p, tcp_q)
         if self.clutch.engaged and not was_engaged:
             self.guard.reset()  # re-anchored: the next sample is measured from here

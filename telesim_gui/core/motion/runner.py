@@ -1,8 +1,12 @@
 """Runs the pipeline at its fixed rate in a worker thread and hands every command on.
 
-Deadlines are absolute (start + k·period), so one late cycle does not shift the rest; a cycle
-that overran is not repeated to "catch up", it is counted. Consumers get each command through a
-callback that must be quick (the renderer's latest-value setter, a queue put): no disk I/O here.
+Slot k's command is for time start + k·period and is computed at the latest by then; it is
+computed earlier — as soon as a new sample arrives, but never before slot k−1's time — so a
+sample is answered when it comes rather than at the next tick (up to a period sooner), while
+the commands stay one per period as the caps assume. Deadlines are absolute, so one late cycle
+does not shift the rest; a slot missed altogether is skipped, not made up, and counted.
+Consumers get each command through a callback that must be quick (the renderer's latest-value
+setter, a queue put): no disk I/O here.
 """
 
 from __future__ import annotations
@@ -61,17 +65,27 @@ class PipelineRunner:
         return self.cycles / (self.stopped_at - self.started_at)
 
     def _run(self) -> None:
-        step, source, sinks = self.pipeline.step, self.source, self.sinks
-        start = self.started_at = self.clock()
+        step, source, sinks, clock, period = self.pipeline.step, self.source, self.sinks, self.clock, self.period
+        start = self.started_at = clock()
         last_sample = None
-        k = 0
+        k = 0  # the slot computed next
         try:
             while not self._stop.is_set():
-                now = self.clock()
+                due = start + k * period
+                now = clock()
+                if now > due + period:  # a whole slot went by unanswered: skip to the next one
+                    self.overruns += 1
+                    k = int(np.ceil((now - start) / period))
+                    due = start + k * period
+                if now < due - period:
+                    time.sleep(due - period - now)  # never more than one slot ahead
+                if clock() < due:
+                    source.wait_for_sample(last_sample, due - clock())
+                began = clock()
                 sample = source.latest()
-                cmd = step(sample, now - start)
-                done = self.clock()
-                self.cycle_s.append(done - now)
+                cmd = step(sample, k * period)
+                done = clock()
+                self.cycle_s.append(done - began)
                 if sample is not None and sample is not last_sample:
                     last_sample = sample
                     self.latency_s.append(time.monotonic() - sample.received)
@@ -79,13 +93,7 @@ class PipelineRunner:
                     sink(cmd)
                 self.cycles += 1
                 k += 1
-                deadline = start + k * self.period
-                if self.clock() > deadline:  # overran: skip to the next slot on the grid
-                    self.overruns += 1
-                    k = int(np.ceil((self.clock() - start) / self.period))
-                    deadline = start + k * self.period
-                time.sleep(max(0.0, deadline - self.clock()))
         except Exception as exc:  # the loop must say why it stopped, not die silently
             self.error = f"{type(exc).__name__}: {exc}"
         finally:
-            self.stopped_at = self.clock()
+            self.stopped_at = clock()

@@ -213,6 +213,21 @@ class ScriptedSource(PoseSource):
         rotation = pose.clean_rotation if pose.clean_rotation is not None else pose.rotation
         return self.origin_p + offset, quat_multiply(rotation, self.origin_q)
 
+    def wait_for_sample(self, after: PoseSample | None, timeout: float) -> bool:
+        """A played script knows when its next sample is due: sleep until then (or timeout)."""
+        if self.start is None:
+            time.sleep(max(timeout, 0.0))
+            return False
+        if self.latest() is not after:
+            return True
+        index = int((self.clock() - self.start) * SOURCE_RATE_HZ)
+        wait = self.start + (index + 1) / SOURCE_RATE_HZ - self.clock()
+        if wait > timeout:
+            time.sleep(max(timeout, 0.0))
+            return False
+        time.sleep(max(wait, 0.0))
+        return self.latest() is not after
+
     def latest(self) -> PoseSample | None:
         if self.start is None:
             return None

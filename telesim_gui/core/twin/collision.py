@@ -7,6 +7,11 @@ touching at home (a mount, a cover), not two rigid bodies joined by one joint (l
 other count as one body), and not a pair that stayed far apart over many random
 configurations (the shoulder and the pedestal). The independent checker in the benchmark asks
 every pair, so a pair wrongly left out here would show up there.
+
+Between queries each distance is bounded from below by how far its two sides can have moved:
+per item, the joints that move one side and not the other, times each joint's reach (m/rad).
+A few of the soonest-due distances are also refreshed every cycle, so that distances measured
+together do not all fall due together (160 queries in one Baxter cycle, seen before this).
 """
 
 from __future__ import annotations
@@ -28,7 +33,9 @@ PLANE_MARGIN = 0.002
 FAR_APART = 0.15  # m: a pair never closer than this over the samples cannot meet in one step
 PLANE_THICKNESS = 10.0  # m: a safety plane is the face of a slab this deep
 REACH_PAST_TCP = 0.25  # m: fingers and links that stick out beyond the TCP
-QUERY_RANGE = 0.15  # m: distances beyond this are reported as this
+QUERY_RANGE = 0.3  # m: distances beyond this are reported as this
+REFRESH_PER_CYCLE = 2  # distances asked each cycle even before they are due (spreads the load)
+REACH_SAFETY = 1.1  # sampled reaches are a maximum over samples, not a proof: widen them
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,19 @@ def _plane_slab(cid: int, point, normal) -> int:
     return p.createMultiBody(0, shape, -1, center.tolist(), quat, physicsClientId=cid)
 
 
+def _subtree_links(model, joint_index: int) -> set[int]:
+    """The child link of a joint and every link below it."""
+    found = {joint_index}
+    for link in model.names:
+        walk = link
+        while walk != -1:
+            if walk == joint_index:
+                found.add(link)
+                break
+            walk = model._parent(walk)
+    return found
+
+
 class CollisionModel:
     def __init__(self, world: TwinWorld, kin: ArmKinematics, *, samples: int = 300,
                  disabled: frozenset[frozenset[str]] = frozenset()):
@@ -76,11 +96,11 @@ class CollisionModel:
         self.geometric = [i for i in self.names if p.getCollisionShapeData(self.robot, i, physicsClientId=self.cid)]
         self.moving_geometric = [i for i in self.geometric if i in self.moving]
         self.pairs = self._pairs(samples)
-        self.levers = self._levers(samples=200)
         g = profile.gripper
         span = abs(g.command_max - g.command_min) or 1.0
         self.gripper_lever = 0.15 * max((abs(j.closed - j.open) for j in g.joints), default=0.0) / span
         self._build_items()
+        self._build_levers(samples=200)
         self.plane_items = [i for i, it in enumerate(self.items) if it[5] is not None]
         bands = {name: band for name, _, band in self.planes}
         self.plane_bands = {i: bands[self.items[i][5]] for i in self.plane_items}
@@ -149,25 +169,79 @@ class CollisionModel:
         self.excluded_at_home = sorted(touching_at_home)
         return [pr for pr in candidates if closest[pr] <= FAR_APART]
 
-    def _levers(self, samples: int) -> np.ndarray:
-        """How far any point of the robot moves per unit of each joint's travel (m/rad).
+    def _upstream(self, link: int) -> set[int]:
+        """Positions (in the arm's joint list) of the arm joints that move `link`."""
+        arm = {j: k for k, j in enumerate(self.world.arm_indices)}
+        found, walk = set(), link
+        while walk != -1:
+            if walk in arm:
+                found.add(arm[walk])
+            walk = self._parent(walk)
+        return found
 
-        For a revolute joint: the farthest the TCP gets from that joint over random
-        configurations, plus room for links that reach past the TCP (fingers, a wide palm);
-        for a prismatic joint, one. Summed over joints this bounds the motion of every link.
+    def _reaches(self, samples: int) -> dict[int, np.ndarray]:
+        """reach[link][k]: how far any point of `link` moves per unit of arm joint k (m/rad).
+
+        For a revolute joint, a point moves at most its distance from the joint's origin per
+        radian: bounded by the farthest the link's frame gets from it over random
+        configurations plus the link's own radius (its box corners from its frame). A prismatic
+        joint moves everything below it one for one. Zero for a joint that does not move it.
         """
-        rng = np.random.default_rng(5)
+        cid, robot = self.cid, self.robot
         joints = self.world.arm_indices
-        origins_link = [next(name for name, i in self.world.link_index.items() if i == j) for j in joints]
-        far = np.zeros(len(joints))
-        for _ in range(samples):
-            tcp, _ = self.kin.tcp_pose(rng.uniform(self.kin.lower, self.kin.upper))
-            for k, link in enumerate(origins_link):
-                origin, _ = self.world.link_pose(link)
-                far[k] = max(far[k], float(np.linalg.norm(tcp - origin)))
+        links = [i for i in self.geometric if i != -1]
         self.world.set_arm(self.kin.home)
-        types = [p.getJointInfo(self.robot, j, physicsClientId=self.cid)[2] for j in joints]
-        return np.array([1.0 if t == p.JOINT_PRISMATIC else f + REACH_PAST_TCP for t, f in zip(types, far, strict=True)])
+        radius = {}
+        for link in self.geometric:
+            lo, hi = p.getAABB(robot, link, physicsClientId=cid)
+            origin = (np.array(p.getBasePositionAndOrientation(robot, physicsClientId=cid)[0]) if link == -1
+                      else np.array(p.getLinkState(robot, link, computeForwardKinematics=True, physicsClientId=cid)[4]))
+            corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            radius[link] = float(np.max(np.linalg.norm(corners - origin, axis=1)))
+        far = {link: np.zeros(len(joints)) for link in links}
+        indices = sorted(set(links) | set(joints))
+        rng = np.random.default_rng(5)
+        for _ in range(samples):
+            self.world.set_arm(rng.uniform(self.kin.lower, self.kin.upper))
+            states = p.getLinkStates(robot, indices, computeForwardKinematics=True, physicsClientId=cid)
+            where = {i: np.array(st[4]) for i, st in zip(indices, states, strict=True)}
+            for link in links:
+                d = np.array([np.linalg.norm(where[link] - where[j]) for j in joints])
+                far[link] = np.maximum(far[link], d)
+        self.world.set_arm(self.kin.home)
+        prismatic = np.array([p.getJointInfo(robot, j, physicsClientId=cid)[2] == p.JOINT_PRISMATIC for j in joints])
+        reach = {-1: np.zeros(len(joints))} if -1 in self.geometric else {}
+        for link in links:
+            moved = np.zeros(len(joints), dtype=bool)
+            moved[list(self._upstream(link))] = True
+            r = np.where(prismatic, 1.0, REACH_SAFETY * (far[link] + radius[link]) + 0.01)
+            reach[link] = np.where(moved, r, 0.0)
+        return reach
+
+    def _build_levers(self, samples: int) -> None:
+        """Per item, how far its distance can shrink per unit of each arm joint and of the gripper.
+
+        Joints that move both sides move them as one rigid piece and cannot change the distance,
+        so a pair counts only the joints that move one side and not the other.
+        """
+        reach = self._reaches(samples)
+        upstream = {link: self._upstream(link) for link in self.geometric}
+        gripper_moved = set()
+        for gj in self.world.profile.gripper.joints:
+            gripper_moved |= _subtree_links(self, self.world.joint_index[gj.name])
+        rows, grip = [], []
+        for link, body, other, *_ in self.items:
+            row = reach[link].copy()
+            moved_by_gripper = link in gripper_moved
+            if body == self.robot:  # a pair of the robot's own links
+                common = upstream[link] & upstream[other]
+                row = reach[link] + reach[other]
+                row[list(common)] = 0.0
+                moved_by_gripper = moved_by_gripper or other in gripper_moved
+            rows.append(row)
+            grip.append(self.gripper_lever if moved_by_gripper else 0.0)
+        self.lever_rows = np.array(rows).reshape(len(self.items), len(self.world.arm_indices))
+        self.gripper_rows = np.array(grip)
 
     def _pair_distance(self, pair, threshold: float) -> float:
         pts = p.getClosestPoints(self.robot, self.robot, threshold, pair[0], pair[1], physicsClientId=self.cid)
@@ -186,7 +260,7 @@ class CollisionModel:
         self.items = items
         self.distance = np.full(len(items), QUERY_RANGE)
         self.due = np.zeros(len(items))  # travel at which each distance must be asked again
-        self.travel = 0.0
+        self.travel = np.zeros(len(items))  # how far each distance can have shrunk, summed
         self.last_q = None
         self._gripper_set = None
 
@@ -201,10 +275,10 @@ class CollisionModel:
         q = np.asarray(q, dtype=float)
         g = 0.0 if gripper_command is None else float(gripper_command)
         if self.last_q is None:
-            self.travel += 1e9  # unknown: every distance is asked again
+            self.due[:] = self.travel  # unknown: every distance is asked again
         else:
             dq = np.abs(q - self.last_q[0])
-            self.travel += float(dq @ self.levers) + abs(g - self.last_q[1]) * self.gripper_lever
+            self.travel += self.lever_rows @ dq + abs(g - self.last_q[1]) * self.gripper_rows
         self.last_q = (q.copy(), g)
 
     def check(self, q, gripper_command: float | None = None) -> Verdict:
@@ -221,26 +295,40 @@ class CollisionModel:
         tcp, _ = self.kin.tcp_pose()
         if not self.workspace.contains(tcp):
             return Verdict(False, "the TCP would leave the workspace box")
-        cid, robot, travel = self.cid, self.robot, self.travel
-        for i in np.flatnonzero(self.due <= travel):
-            link, body, other, margin, what, plane = self.items[i]
-            pts = p.getClosestPoints(robot, body, QUERY_RANGE, link, other, physicsClientId=cid)
-            d = min((pt[8] for pt in pts), default=QUERY_RANGE)
-            self.distance[i] = d
-            # Ask again once the link could be inside the margin — for a plane, inside its slow
-            # band, so the slow-down always works from a measured distance, never a guess.
-            self.due[i] = travel + max(d - self.recheck_within[i], 0.0)
-            if d < margin:
-                self.due[i] = 0.0  # ask again next time: the command will change
-                verb = "cross" if plane is not None else "touch"
-                return Verdict(False, f"{self.names[link]} would {verb} {what}")
+        travel = self.travel
+        due = np.flatnonzero(self.due <= travel)
+        for i in due:
+            unsafe = self._ask(i, travel[i])
+            if unsafe:
+                return unsafe
+        spare = REFRESH_PER_CYCLE - len(due)
+        if spare > 0 and len(self.items) > spare:
+            for i in np.argpartition(self.due - travel, spare)[:spare]:
+                unsafe = self._ask(i, travel[i])
+                if unsafe:
+                    return unsafe
         return Verdict(True, "", self._plane_ratio(travel))
+
+    def _ask(self, i: int, travel: float) -> Verdict | None:
+        """Measure item i now; the verdict if it is inside its margin, else None."""
+        link, body, other, margin, what, plane = self.items[i]
+        pts = p.getClosestPoints(self.robot, body, QUERY_RANGE, link, other, physicsClientId=self.cid)
+        d = min((pt[8] for pt in pts), default=QUERY_RANGE)
+        self.distance[i] = d
+        # Ask again once the link could be inside the margin — for a plane, inside its slow
+        # band, so the slow-down always works from a measured distance, never a guess.
+        self.due[i] = travel + max(d - self.recheck_within[i], 0.0)
+        if d < margin:
+            self.due[i] = 0.0  # ask again next time: the command will change
+            verb = "cross" if plane is not None else "touch"
+            return Verdict(False, f"{self.names[link]} would {verb} {what}")
+        return None
 
     def _plane_ratio(self, travel: float) -> float:
         """(distance to the nearest plane / its slow band); 1 or more outside every band.
 
         A plane distance not asked this cycle is known to be outside its band (see check)."""
-        asked = self.plane_mask & (self.due <= travel + 1e-12)
+        asked = self.plane_mask & (self.due <= travel + 1e-12)  # measured inside its band
         if not asked.any():
             return np.inf
         return float(np.min(self.distance[asked] / self.band_of_item[asked]))
