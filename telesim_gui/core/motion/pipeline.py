@@ -91,6 +91,10 @@ class MotionPipeline:
         self.hand: tuple[np.ndarray, np.ndarray] | None = None  # filtered, robot frame
         self.grip: float | None = None
         self.estopped = False
+        # The window's engage toggle: a gate on the device's own button, so the experimenter can
+        # take control away from a participant whatever the device says.
+        self.operator_enabled = True
+        self.homing = False  # driving to home through the safety filter (while disengaged)
         self.counters = PipelineCounters()
         self.times = StageTimes()
         self._last_sample: PoseSample | None = None
@@ -116,15 +120,53 @@ class MotionPipeline:
         self._hand_prev, self._hand_v, self._hand_at = None, np.zeros(3), 0.0
         self._q_ik = None
         self._last_blocked_at = -np.inf
+        self.homing = False
 
     # --- E-stop ----------------------------------------------------------------------------------
     def estop(self) -> None:
-        """Latch: no command tracks a target until reset_estop(), and the clutch lets go."""
+        """Latch: no command tracks a target until reset_estop(), and the clutch lets go.
+
+        Safe to call from any thread: it only sets flags; step() (on the pipeline's thread)
+        releases the clutch, so the clutch is never changed under a running step.
+        """
         self.estopped = True
-        self.clutch.release("E-stop")
+        self.homing = False
 
     def reset_estop(self) -> None:
         self.estopped = False
+
+    # --- from the window ------------------------------------------------------------------------
+    def set_operator_enabled(self, on: bool) -> None:
+        self.operator_enabled = on
+        if not on:
+            self.clutch.release("disengaged from the window")
+
+    def go_home(self) -> None:
+        """Drive to home at the caps, collision-checked, while disengaged (engaging cancels it)."""
+        self.homing = not self.estopped
+
+    def apply_limits(self, profile) -> str | None:
+        """New joint limits, caps, planes, workspace and gripper limits, at once; or why not.
+
+        Refused while any joint is outside its new range: the limiter would have to jump it
+        back inside, which no cap allows.
+        """
+        limiter = JointLimiter(profile, self.dt)
+        outside = [j.name for j, q, lo, hi in zip(profile.arm.joints, self.q, limiter.lower, limiter.upper, strict=True)
+                   if not lo - 1e-9 <= q <= hi + 1e-9]
+        if outside:
+            return (f"not applied: {', '.join(outside)} would be outside the new limits (with margin); "
+                    "move the arm inside them first")
+        self.profile = profile
+        self.safety.limiter = limiter
+        self.kin.set_limits(profile.arm, profile.safety.joint_margin)
+        caps = np.array([j.velocity for j in profile.arm.joints]) * profile.safety.speed_scale
+        self.ik.joint_step_cap = IK_STEP_OVER_CAP * caps * self.dt
+        self.collision.set_planes(profile.safety.planes)
+        self.collision.workspace = profile.safety.workspace
+        self.collision.invalidate()
+        self.gripper = GripperMapper(profile.gripper)
+        return None
 
     # --- between samples ------------------------------------------------------------------------
     def _hand_velocity(self, t: float, position) -> None:
@@ -169,10 +211,12 @@ class MotionPipeline:
         self.grip = clean.grip
         was_engaged = self.clutch.engaged
         # Forward kinematics only when it binds: setting Baxter's 56 links costs ~30 µs a call.
-        tcp_p, tcp_q = self.kin.tcp_pose(self.q) if self.clutch.binds_on(clean.engage) else (None, None)
-        self.clutch.update(clean.engage, position, orientation, tcp_p, tcp_q)
+        engage = clean.engage and self.operator_enabled
+        tcp_p, tcp_q = self.kin.tcp_pose(self.q) if self.clutch.binds_on(engage) else (None, None)
+        self.clutch.update(engage, position, orientation, tcp_p, tcp_q)
         if self.clutch.engaged and not was_engaged:
             self.guard.reset()  # re-anchored: the next sample is measured from here
+            self.homing = False
 
     def step(self, sample: PoseSample | None, now: float) -> JointCommand:
         t0 = time.perf_counter()
@@ -180,6 +224,8 @@ class MotionPipeline:
         if fresh:
             self._last_sample = sample
             self._take(sample, now)
+        if self.estopped and self.clutch.engaged:
+            self.clutch.release("E-stop")
         if self.clutch.engaged and self.watchdog.expired(now):
             self.counters.watchdog_trips += 1
             self.clutch.release(f"no valid sample for {self.settings.watchdog_s * 1000:.0f} ms: engage again")
@@ -189,7 +235,14 @@ class MotionPipeline:
             reason = "E-stop"
         elif not self.clutch.engaged:
             reason = self.clutch.released_by or "not engaged"
-        if reason:
+        if reason and self.homing and not self.estopped:
+            self._q_ik = None
+            q_new, v_new, blocked = self.safety.step(self.q, self.v, self.kin.home, self.gripper.last.position)
+            reason = f"homing: {blocked}" if blocked else "homing"
+            if not blocked and np.max(np.abs(q_new - self.kin.home)) < 1e-5 and np.max(np.abs(v_new)) < 1e-4:
+                self.homing = False
+            t2 = t1
+        elif reason:
             self.safety.limiter.forget_target()
             self._q_ik = None
             q_new, v_new = self.safety.settle(self.q, self.v)

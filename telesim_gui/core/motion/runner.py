@@ -11,9 +11,11 @@ setter, a queue put): no disk I/O here.
 
 from __future__ import annotations
 
+import queue
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -27,7 +29,10 @@ SWITCH_INTERVAL_S = 0.0005  # the GIL changes hands often enough for a 2 ms loop
 
 class PipelineRunner:
     def __init__(self, pipeline: MotionPipeline, source: PoseSource,
-                 sinks: list[Callable[[JointCommand], None]] | None = None, clock=time.monotonic):
+                 sinks: list[Callable[[JointCommand], None]] | None = None, clock=time.monotonic,
+                 history: int = 60_000):
+        """`history`: how many cycle and latency figures are kept (the newest; a GUI session runs
+        for hours, the benchmark for seconds)."""
         self.pipeline = pipeline
         self.source = source
         self.sinks = list(sinks or [])
@@ -35,8 +40,12 @@ class PipelineRunner:
         self.period = pipeline.dt
         self.cycles = 0
         self.overruns = 0
-        self.cycle_s: list[float] = []  # time inside step(), per cycle
-        self.latency_s: list[float] = []  # sample arrival → its first command, per new sample
+        self.cycle_s: deque[float] = deque(maxlen=history)  # time inside step(), per cycle
+        self.latency_s: deque[float] = deque(maxlen=history)  # sample arrival → its command
+        # Commands from other threads (the window) are applied here, between two cycles, so no
+        # stage is ever changed under a running step.
+        self.inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self.handle_command: Callable[[object], None] | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.error: str | None = None
@@ -53,6 +62,16 @@ class PipelineRunner:
         if self._thread is not None:
             self._thread.join(timeout)
 
+    def post(self, command: object) -> None:
+        """Queue a command for the pipeline's thread (applied before the next cycle)."""
+        self.inbox.put(command)
+
+    def _drain(self) -> None:
+        while not self.inbox.empty():
+            command = self.inbox.get_nowait()
+            if self.handle_command is not None:
+                self.handle_command(command)
+
     def run_for(self, seconds: float) -> None:
         self.start()
         self._stop.wait(seconds)
@@ -65,7 +84,8 @@ class PipelineRunner:
         return self.cycles / (self.stopped_at - self.started_at)
 
     def _run(self) -> None:
-        step, source, sinks, clock, period = self.pipeline.step, self.source, self.sinks, self.clock, self.period
+        # self.source is read every cycle: the window may swap it (connect another device).
+        step, sinks, clock, period = self.pipeline.step, self.sinks, self.clock, self.period
         start = self.started_at = clock()
         last_sample = None
         k = 0  # the slot computed next
@@ -80,9 +100,11 @@ class PipelineRunner:
                 if now < due - period:
                     time.sleep(due - period - now)  # never more than one slot ahead
                 if clock() < due:
-                    source.wait_for_sample(last_sample, due - clock())
+                    self.source.wait_for_sample(last_sample, due - clock())
+                if not self.inbox.empty():
+                    self._drain()
                 began = clock()
-                sample = source.latest()
+                sample = self.source.latest()
                 cmd = step(sample, k * period)
                 done = clock()
                 self.cycle_s.append(done - began)

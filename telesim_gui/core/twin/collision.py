@@ -83,8 +83,7 @@ class CollisionModel:
         self.world, self.kin, self.cid, self.robot = world, kin, world.cid, world.robot
         self.disabled = disabled
         profile = world.profile
-        self.planes = [(pl.name, _plane_slab(self.cid, pl.point, pl.normal), pl.slow_band)
-                       for pl in profile.safety.planes if pl.enabled]
+        self.planes: list[tuple[str, int, float]] = []
         self.scene = []
         if profile.safety.collision_world.include_table:
             self.scene.append(("the table", world.objects["table"]))
@@ -99,11 +98,20 @@ class CollisionModel:
         g = profile.gripper
         span = abs(g.command_max - g.command_min) or 1.0
         self.gripper_lever = 0.15 * max((abs(j.closed - j.open) for j in g.joints), default=0.0) / span
+        self._reach = self._reaches(samples=200)  # per link; planes come and go, links do not
+        self.set_planes(profile.safety.planes)
+
+    def set_planes(self, planes) -> None:
+        """Replace the safety planes (the safety panel edits them live); cheap: no sampling."""
+        for _name, body, _band in self.planes:
+            p.removeBody(body, physicsClientId=self.cid)
+        self.planes = [(pl.name, _plane_slab(self.cid, pl.point, pl.normal), pl.slow_band)
+                       for pl in planes if pl.enabled]
         self._build_items()
-        self._build_levers(samples=200)
+        self._build_levers()
         self.plane_items = [i for i, it in enumerate(self.items) if it[5] is not None]
-        bands = {name: band for name, _, band in self.planes}
-        self.plane_bands = {i: bands[self.items[i][5]] for i in self.plane_items}
+        bands = {body: band for _, body, band in self.planes}  # by body: two planes may share a name
+        self.plane_bands = {i: bands[self.items[i][1]] for i in self.plane_items}
         self.recheck_within = np.array([self.plane_bands.get(i, it[3]) for i, it in enumerate(self.items)])
         self.band_of_item = np.array([self.plane_bands.get(i, 1.0) or 1.0 for i in range(len(self.items))])
         self.plane_mask = np.array([i in self.plane_bands and self.plane_bands[i] > 0 for i in range(len(self.items))],
@@ -218,13 +226,13 @@ class CollisionModel:
             reach[link] = np.where(moved, r, 0.0)
         return reach
 
-    def _build_levers(self, samples: int) -> None:
+    def _build_levers(self) -> None:
         """Per item, how far its distance can shrink per unit of each arm joint and of the gripper.
 
         Joints that move both sides move them as one rigid piece and cannot change the distance,
         so a pair counts only the joints that move one side and not the other.
         """
-        reach = self._reaches(samples)
+        reach = self._reach
         upstream = {link: self._upstream(link) for link in self.geometric}
         gripper_moved = set()
         for gj in self.world.profile.gripper.joints:

@@ -38,7 +38,15 @@ class ArmKinematics:
         self.world = world
         self.cid = world.cid
         arm = world.profile.arm
-        margin = world.profile.safety.joint_margin if margin is None else margin
+        self.set_limits(arm, world.profile.safety.joint_margin if margin is None else margin)
+        self.tcp_index = world.link_index[arm.tcp_link]
+        self.offset = np.array(arm.tcp_offset.xyz)
+        self.offset_q = quat_from_rpy(arm.tcp_offset.rpy)
+        self.dof_order = world.movable
+        self.arm_columns = [self.dof_order.index(n) for n in arm.joint_names]
+
+    def set_limits(self, arm, margin: float) -> None:
+        """The joint range IK may use: the profile's limits less the margin (edited live)."""
         self.lower = np.array([j.lower for j in arm.joints]) + margin
         self.upper = np.array([j.upper for j in arm.joints]) - margin
         # A margin wider than a joint's range leaves nothing; fall back to the range's middle.
@@ -46,11 +54,6 @@ class ArmKinematics:
         mid = (np.array([j.lower for j in arm.joints]) + np.array([j.upper for j in arm.joints])) / 2
         self.lower[bad] = self.upper[bad] = mid[bad]
         self.home = np.clip(np.array(arm.home), self.lower, self.upper)
-        self.tcp_index = world.link_index[arm.tcp_link]
-        self.offset = np.array(arm.tcp_offset.xyz)
-        self.offset_q = quat_from_rpy(arm.tcp_offset.rpy)
-        self.dof_order = world.movable
-        self.arm_columns = [self.dof_order.index(n) for n in arm.joint_names]
 
     def _set(self, q) -> None:
         self.world.set_arm(q)

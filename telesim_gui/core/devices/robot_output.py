@@ -1,0 +1,115 @@
+"""Where released joint commands go: the base every robot output (ROS, UR RTDE, …) builds on,
+and the simulated robot used when no robot is connected.
+
+Contract: `send()` never blocks the pipeline (a real driver hands the command to its own thread)
+and `stop()` works from any thread and takes effect at once — the E-stop calls it directly.
+"""
+
+from __future__ import annotations
+
+import abc
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesim_gui.core.devices.pose_source import RateMeter
+from telesim_gui.core.motion.command import JointCommand
+
+
+@dataclass(frozen=True)
+class OutputStatus:
+    state: str = "disconnected"  # disconnected | connected | stopped | error
+    rate_hz: float = 0.0
+    sent: int = 0
+    last_error: str | None = None
+
+
+class RobotOutput(abc.ABC):
+    def __init__(self, name: str):
+        self.name = name
+        self._rate = RateMeter()
+        self._lock = threading.Lock()
+        self._state = "disconnected"
+        self._sent = 0
+        self._last_error: str | None = None
+
+    @abc.abstractmethod
+    def connect(self) -> None: ...
+
+    @abc.abstractmethod
+    def close(self) -> None: ...
+
+    @abc.abstractmethod
+    def _deliver(self, command: JointCommand) -> None:
+        """Hand one command to the robot (quickly)."""
+
+    @abc.abstractmethod
+    def _halt(self) -> None:
+        """Make the robot stop now (a protective stop), from any thread."""
+
+    def send(self, command: JointCommand) -> None:
+        if self._state != "connected":
+            return
+        self._deliver(command)
+        self._rate.record()
+        with self._lock:
+            self._sent += 1
+
+    def stop(self) -> None:
+        """E-stop: nothing more is delivered until connect() (or resume()) is called again."""
+        with self._lock:
+            was = self._state
+            if was == "connected":
+                self._state = "stopped"
+        if was == "connected":
+            self._halt()
+
+    def resume(self) -> None:
+        with self._lock:
+            if self._state == "stopped":
+                self._state = "connected"
+
+    def reported_joints(self) -> np.ndarray | None:
+        """Joint positions the robot says it is at, or None if it does not report them."""
+        return None
+
+    def status(self) -> OutputStatus:
+        with self._lock:
+            return OutputStatus(self._state, self._rate.rate(), self._sent, self._last_error)
+
+    def _set_state(self, state: str, error: str | None = None) -> None:
+        with self._lock:
+            self._state = state
+            if error is not None:
+                self._last_error = error
+
+
+class SimRobotOutput(RobotOutput):
+    """A stand-in for a robot controller (none can run here): it follows each command with a
+    first-order lag, as a servo loop would, and reports where it is."""
+
+    def __init__(self, n_joints: int, start, time_constant_s: float = 0.03):
+        super().__init__("simulated robot")
+        self._q = np.array(start, dtype=float)
+        self._t: float | None = None
+        self._tau = time_constant_s
+        assert len(self._q) == n_joints
+
+    def connect(self) -> None:
+        self._set_state("connected")
+
+    def close(self) -> None:
+        self._set_state("disconnected")
+
+    def _deliver(self, command: JointCommand) -> None:
+        dt = 0.0 if self._t is None else max(command.t - self._t, 0.0)
+        self._t = command.t
+        alpha = 1.0 - np.exp(-dt / self._tau) if dt > 0 else 1.0
+        self._q = self._q + alpha * (np.asarray(command.q) - self._q)
+
+    def _halt(self) -> None:
+        self._t = None  # it holds where it is
+
+    def reported_joints(self) -> np.ndarray | None:
+        return None if self._state == "disconnected" else self._q.copy()

@@ -1,0 +1,1 @@
+"""The teleoperation session: pipeline, sources, outputs, E-stop and what the window observes."""

@@ -1,0 +1,36 @@
+"""Typed commands from the window to the pipeline's thread, applied between two cycles."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from telesim_gui.core.config.profile import RobotProfile
+
+
+@dataclass(frozen=True)
+class SetEngaged:
+    """The window's engage toggle: gates the device's button (and drives the virtual one)."""
+
+    on: bool
+
+
+@dataclass(frozen=True)
+class GoHome:
+    """Drive to the home pose at the caps, checked, while disengaged."""
+
+
+@dataclass(frozen=True)
+class ResetEStop:
+    """Un-latch the E-stop; the arm stays still until the user engages again."""
+
+
+@dataclass(frozen=True)
+class ApplyLimits:
+    """New joint limits, caps, planes, workspace and gripper limits for the running pipeline."""
+
+    profile: RobotProfile
+
+
+@dataclass(frozen=True)
+class CalibrateOrigin:
+    """Re-centre the virtual controller on the TCP, as a user re-centres in VR."""

@@ -1,0 +1,171 @@
+"""One teleoperation session: the pipeline in its thread, the pose source, the outputs, the
+E-stop, and the read-only views the window observes (status, telemetry, the latest command).
+
+The window never touches a stage: it posts typed commands (applied between two cycles on the
+pipeline's thread) or trips the E-stop (which acts at once, from any thread).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.devices.gripper_output import GripperOutput, SimGripper
+from telesim_gui.core.devices.pose_source import LatestValue, PoseSource
+from telesim_gui.core.devices.robot_output import RobotOutput, SimRobotOutput
+from telesim_gui.core.devices.virtual_controller import VirtualController
+from telesim_gui.core.events import Emitter
+from telesim_gui.core.motion.command import JointCommand
+from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
+from telesim_gui.core.motion.runner import PipelineRunner
+from telesim_gui.core.teleop.commands import ApplyLimits, CalibrateOrigin, GoHome, ResetEStop, SetEngaged
+from telesim_gui.core.teleop.estop import EStopLatch
+from telesim_gui.core.teleop.limits_model import LimitsModel
+from telesim_gui.core.teleop.telemetry import Telemetry
+
+
+@dataclass(frozen=True)
+class PipelineStatus:
+    running: bool = False
+    rate_hz: float = 0.0
+    cycle_p99_ms: float = float("nan")
+    latency_p50_ms: float = float("nan")
+    latency_p99_ms: float = float("nan")
+    engaged: bool = False
+    estopped: bool = False
+    homing: bool = False
+    hold_reason: str = ""
+    holds: int = 0
+    rejected: dict[str, int] = field(default_factory=dict)
+    watchdog: str = "waiting"  # waiting | ok | tripped
+    watchdog_trips: int = 0
+    overruns: int = 0
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class LimitsResult:
+    applied: bool
+    message: str
+
+
+class TeleopController:
+    def __init__(self, loaded: LoadedProfile, settings: PipelineSettings | None = None):
+        self.loaded = loaded
+        self.pipeline = MotionPipeline(loaded, settings)
+        home_p, home_q = self.pipeline.kin.tcp_pose(self.pipeline.kin.home)
+        self.virtual = VirtualController(home_p, home_q)
+        self.source: PoseSource = self.virtual
+        self.robot_output: RobotOutput = SimRobotOutput(loaded.profile.dof, self.pipeline.kin.home)
+        self.gripper_output: GripperOutput = SimGripper(loaded.profile.gripper)
+        self.estop = EStopLatch()
+        self.estop.on_trip(self.pipeline.estop)
+        self.estop.on_trip(lambda: self.robot_output.stop())
+        self.estop.on_trip(lambda: self.gripper_output.stop())
+        self.telemetry = Telemetry(self.pipeline.settings.rate_hz)
+        self.latest: LatestValue[JointCommand] = LatestValue()
+        self.limits_applied: Emitter[LimitsResult] = Emitter()  # emitted on the pipeline's thread
+        self.limits = LimitsModel(loaded.profile, lambda profile: self.post(ApplyLimits(profile)))
+        self.runner = PipelineRunner(self.pipeline, self.source, sinks=[self._release])
+        self.runner.handle_command = self._handle
+        self._rate_mark: tuple[float, int] | None = None
+        self._rate = 0.0
+
+    # --- life --------------------------------------------------------------------------------
+    def start(self) -> None:
+        self.source.connect()
+        self.robot_output.connect()
+        self.gripper_output.connect()
+        self.runner.start()
+
+    def stop(self) -> None:
+        self.runner.stop()
+        for device in (self.source, self.virtual, self.robot_output, self.gripper_output):
+            device.close()
+        self.pipeline.close()
+
+    # --- from the window ---------------------------------------------------------------------
+    def post(self, command) -> None:
+        self.runner.post(command)
+
+    def set_engaged(self, on: bool) -> None:
+        if self.source is self.virtual:
+            self.virtual.set_engage(on)
+        self.post(SetEngaged(on))
+
+    def trip_estop(self, reason: str = "E-stop pressed") -> None:
+        self.estop.trip(reason)
+
+    def reset_estop(self) -> None:
+        self.estop.reset()
+        self.post(ResetEStop())
+
+    def set_source(self, source: PoseSource) -> None:
+        """Swap the pose source; the clutch lets go (a new device is never bound mid-motion)."""
+        old = self.source
+        source.connect()
+        self.source = self.runner.source = source
+        self.post(SetEngaged(False))
+        self.post(SetEngaged(True))  # gate open again, but binding needs a fresh press
+        if old is not self.virtual:
+            old.close()
+
+    # --- on the pipeline's thread ------------------------------------------------------------
+    def _handle(self, command) -> None:
+        pl = self.pipeline
+        if isinstance(command, SetEngaged):
+            pl.set_operator_enabled(command.on)
+        elif isinstance(command, GoHome):
+            pl.go_home()
+        elif isinstance(command, ResetEStop):
+            if not self.estop.latched:  # pressed again before this ran: stay latched
+                pl.reset_estop()
+                self.robot_output.resume()
+                self.gripper_output.resume()
+        elif isinstance(command, ApplyLimits):
+            why = pl.apply_limits(command.profile)
+            if why is None:
+                self.loaded = replace(self.loaded, profile=command.profile)
+            self.limits_applied.emit(LimitsResult(why is None, why or "limits applied to the running pipeline"))
+        elif isinstance(command, CalibrateOrigin):
+            pl.clutch.release("origin re-centred: engage again")
+            self.virtual.set_pose(*pl.kin.tcp_pose(pl.q))
+
+    def _release(self, cmd: JointCommand) -> None:
+        self.latest.set(cmd)
+        latency = (time.monotonic() - cmd.sample_received) * 1000 if cmd.sample_received else np.nan
+        load = self.gripper_output.status().load_pct
+        self.telemetry.record(cmd.t, latency, self.pipeline.ik.position_error * 1000 if cmd.engaged else np.nan,
+                              np.nan if load is None else load)
+        if self.estop.latched:
+            return  # the gate: nothing reaches a robot while latched, in flight or not
+        self.robot_output.send(cmd)
+        self.gripper_output.send(cmd.gripper, cmd.t)
+
+    # --- for the window to read ----------------------------------------------------------------
+    def status(self) -> PipelineStatus:
+        pl, runner = self.pipeline, self.runner
+        now, cycles = time.monotonic(), runner.cycles
+        if self._rate_mark is not None and now - self._rate_mark[0] > 0.2:
+            self._rate = (cycles - self._rate_mark[1]) / (now - self._rate_mark[0])
+            self._rate_mark = (now, cycles)
+        elif self._rate_mark is None:
+            self._rate_mark = (now, cycles)
+        recent_cycles = np.array(list(runner.cycle_s)[-1000:]) * 1000
+        recent_latency = np.array(list(runner.latency_s)[-200:]) * 1000
+        last = self.latest.get()
+        watchdog = ("waiting" if pl.watchdog.last_valid is None
+                    else "tripped" if "no valid sample" in pl.clutch.released_by else "ok")
+        return PipelineStatus(
+            running=runner.started_at is not None and runner.stopped_at is None,
+            rate_hz=self._rate,
+            cycle_p99_ms=float(np.percentile(recent_cycles, 99)) if len(recent_cycles) else float("nan"),
+            latency_p50_ms=float(np.percentile(recent_latency, 50)) if len(recent_latency) else float("nan"),
+            latency_p99_ms=float(np.percentile(recent_latency, 99)) if len(recent_latency) else float("nan"),
+            engaged=bool(last and last.engaged), estopped=self.estop.latched, homing=pl.homing,
+            hold_reason=last.hold_reason if last else "", holds=pl.counters.holds,
+            rejected=dict(pl.counters.rejected), watchdog=watchdog, watchdog_trips=pl.counters.watchdog_trips,
+            overruns=runner.overruns, error=runner.error)

@@ -1,0 +1,70 @@
+"""The real robot's ghost: a second, see-through copy of the arm posed by the joints it reports.
+
+It shows how far the real arm lags or strays from the twin. Loaded the first time joints arrive
+(UR3 0.3 s, Baxter 1.5 s), so a session without a real robot never pays for a second arm in
+every frame. TinyRenderer draws no translucency: there the ghost is a solid blue arm.
+"""
+
+from __future__ import annotations
+
+from telesim_gui.core.twin.bullet import p, quiet
+from telesim_gui.core.twin.transforms import quat_from_rpy
+from telesim_gui.render.visual_body import FAR_AWAY, IDENTITY
+
+GHOST_RGB = (0.35, 0.65, 1.0)
+GHOST_ALPHA = 0.35
+
+
+class GhostRobot:
+    def __init__(self, world, urdf_path, translucent: bool):
+        self.world = world
+        self.urdf_path = str(urdf_path)
+        self.alpha = GHOST_ALPHA if translucent else 1.0
+        self.body: int | None = None
+        self.links: list[int] = []
+        self.visible = False
+        self.joints: dict[str, float] = {}
+
+    @property
+    def loaded(self) -> bool:
+        return self.body is not None
+
+    def _load(self) -> None:
+        cid = self.world.cid
+        base = self.world.profile.model.base
+        with quiet():  # the same inertia warnings the twin's own load printed
+            self.body = p.loadURDF(self.urdf_path, basePosition=list(FAR_AWAY), useFixedBase=True,
+                                   physicsClientId=cid)
+        self.base_pose = (list(base.xyz), quat_from_rpy(base.rpy).tolist())
+        self.links = list(range(-1, p.getNumJoints(self.body, physicsClientId=cid)))
+        for link in self.links:  # it must never take part in a contact or distance query
+            p.setCollisionFilterGroupMask(self.body, link, 0, 0, physicsClientId=cid)
+        self._set_alpha(0.0)
+
+    def _set_alpha(self, alpha: float) -> None:
+        for link in self.links:
+            p.changeVisualShape(self.body, link, rgbaColor=[*GHOST_RGB, alpha], physicsClientId=self.world.cid)
+
+    def show(self, joints: dict[str, float]) -> None:
+        if self.body is None:
+            self._load()
+        cid = self.world.cid
+        if not self.visible:
+            p.resetBasePositionAndOrientation(self.body, *self.base_pose, physicsClientId=cid)
+            self._set_alpha(self.alpha)
+            self.visible = True
+        if joints == self.joints:
+            return
+        # The same URDF, so the twin's joint indices are the ghost's too.
+        named = [(self.world.joint_index[n], v) for n, v in joints.items() if n in self.world.joint_index]
+        if named:
+            p.resetJointStatesMultiDof(self.body, [i for i, _ in named], [[float(v)] for _, v in named],
+                                       physicsClientId=cid)
+        self.joints = dict(joints)
+
+    def hide(self) -> None:
+        if not self.visible:
+            return
+        self._set_alpha(0.0)
+        p.resetBasePositionAndOrientation(self.body, list(FAR_AWAY), list(IDENTITY), physicsClientId=self.world.cid)
+        self.visible = False

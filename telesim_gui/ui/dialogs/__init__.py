@@ -1,0 +1,1 @@
+"""Dialogs opened from the main window; each edits a Qt-free draft from the core."""
