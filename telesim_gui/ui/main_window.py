@@ -1,32 +1,51 @@
-"""The experimenter's main window: the twin of the chosen profile, and what draws it."""
+"""The experimenter's main window: the twin, the controls (engage, E-stop, home, …), the docks.
+
+The window owns no teleoperation state: the TeleopController (core) does. The window posts
+commands to it, trips its E-stop, and mirrors what it publishes (the latest command, the
+status) into the twin view and the status bar on timers.
+"""
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, QTimer
+import base64
+
+from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QMainWindow, QStackedWidget, QToolBar
 
+from telesim_gui.core.app_settings import AppSettings
 from telesim_gui.core.config.problems import ProfileInvalid
 from telesim_gui.core.config.registry import DEFAULT_PROFILE, list_profiles, load_profile
+from telesim_gui.core.teleop.commands import CalibrateOrigin, GoHome
+from telesim_gui.core.teleop.controller import TeleopController
 from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
+from telesim_gui.ui.docks import Docks
+from telesim_gui.ui.estop_button import EStopButton
 from telesim_gui.ui.problems_view import ProblemsView
 from telesim_gui.ui.twin_view import TwinView
+from telesim_gui.ui.virtual_keys import HELP, handle_key
 
 RENDER_SIZE = (640, 480)
 RENDER_MAX_FPS = 60
+FEED_MS = 16  # how often the twin view's state follows the pipeline (the renderer caps its rate)
 
 
 class MainWindow(QMainWindow):
-    def __init__(self, robot: str | None = None, renderer: str = "auto"):
+    def __init__(self, robot: str | None = None, renderer: str = "auto", *, remember: bool = True):
+        """`remember`: read and write the user's settings file (tests pass False)."""
         super().__init__()
         self.setWindowTitle("TELESIM-GUI")
-        self.resize(1100, 760)
+        self.resize(1280, 800)
         self.prefer_renderer = renderer
+        self.remember = remember
+        self.settings, settings_problem = AppSettings.load() if remember else (AppSettings(), None)
         self.session: TwinSession | None = None
+        self.controller: TeleopController | None = None
         self.renderer: RendererProcess | None = None
         self.problems: list[str] = []
+        self._last_fed = None
 
         self.twin_view = TwinView()
         self.problems_view = ProblemsView()
@@ -35,21 +54,36 @@ class MainWindow(QMainWindow):
         self.stack.addWidget(self.problems_view)
         self.setCentralWidget(self.stack)
         self._build_toolbar()
-        self.robot_label = QLabel()
-        self.renderer_label = QLabel("Renderer: starting…")
-        self.fps_label = QLabel()
-        for widget in (self.robot_label, self.renderer_label, self.fps_label):
-            self.statusBar().addPermanentWidget(widget)
+        self._build_status_bar()
+        self.docks = Docks(self)
+        self._feed_timer = QTimer(self)
+        self._feed_timer.setInterval(FEED_MS)
+        self._feed_timer.timeout.connect(self._feed_twin)
         self._status_timer = QTimer(self)
-        self._status_timer.setInterval(500)
+        self._status_timer.setInterval(250)
         self._status_timer.timeout.connect(self._refresh_status)
         self._status_timer.start()
-        self.open_profile(robot or DEFAULT_PROFILE)
+        if hasattr(self.twin_view, "target_dragged"):
+            self.twin_view.target_dragged.connect(self._drag_target)
+        self._restore_layout()
+        self.open_profile(robot or self.settings.last_profile or DEFAULT_PROFILE)
+        if settings_problem:
+            self.statusBar().showMessage(settings_problem, 10_000)
 
     # --- building ----------------------------------------------------------------------------
+    def _action(self, text: str, keys, slot, *, checkable=False, tip="") -> QAction:
+        action = QAction(text, self)
+        action.setShortcuts([QKeySequence(k) for k in (keys if isinstance(keys, list | tuple) else [keys])])
+        action.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+        action.setCheckable(checkable)
+        action.setToolTip(f"{tip or text} ({', '.join(keys) if isinstance(keys, list | tuple) else keys})")
+        action.triggered.connect(slot)
+        self.addAction(action)  # shortcuts work wherever the focus is in the window
+        return action
+
     def _build_toolbar(self) -> None:
-        bar = QToolBar("Twin")
-        bar.setObjectName("twin-toolbar")
+        bar = QToolBar("Controls")
+        bar.setObjectName("controls-toolbar")
         self.addToolBar(bar)
         bar.addWidget(QLabel(" Robot "))
         self.profile_box = QComboBox()
@@ -68,14 +102,35 @@ class MainWindow(QMainWindow):
         self.view_box.currentTextChanged.connect(self.set_view)
         bar.addWidget(self.view_box)
         bar.addSeparator()
-        self.reset_action = QAction("Reset cubes", self)
-        self.reset_action.setShortcut(QKeySequence("R"))
-        self.reset_action.triggered.connect(self.reset_cubes)
-        bar.addAction(self.reset_action)
-        self.home_action = QAction("Home", self)
-        self.home_action.setShortcut(QKeySequence("H"))
-        self.home_action.triggered.connect(self.go_home)
+        self.engage_action = self._action("Engage", "E", self._engage_toggled, checkable=True,
+                                          tip="Engage the clutch: the hand drives the arm")
+        bar.addAction(self.engage_action)
+        self.calibrate_action = self._action("Calibrate origin", "C", self.calibrate_origin,
+                                             tip="Re-centre the hand on the gripper")
+        bar.addAction(self.calibrate_action)
+        self.home_action = self._action("Home", "H", self.go_home, tip="Drive the arm home at the caps")
         bar.addAction(self.home_action)
+        self.reset_action = self._action("Reset cubes", "R", self.reset_cubes)
+        bar.addAction(self.reset_action)
+        bar.addSeparator()
+        self.estop_button = EStopButton()
+        self.estop_button.clicked.connect(self.trigger_estop)
+        bar.addWidget(self.estop_button)
+        self.estop_action = self._action("E-stop", ["Space", "Esc"], self.trigger_estop,
+                                         tip="Stop every output at once")
+        self.reset_estop_action = self._action("Reset E-stop", "Ctrl+R", self.reset_estop)
+        bar.addAction(self.reset_estop_action)
+
+    def _build_status_bar(self) -> None:
+        self.robot_label = QLabel()
+        self.state_label = QLabel()
+        self.state_label.setObjectName("state-label")
+        self.pipeline_label = QLabel()
+        self.renderer_label = QLabel("Renderer: starting…")
+        self.fps_label = QLabel()
+        for widget in (self.robot_label, self.state_label, self.pipeline_label, self.renderer_label, self.fps_label):
+            self.statusBar().addPermanentWidget(widget)
+        self.statusBar().showMessage(HELP, 15_000)
 
     # --- profile ------------------------------------------------------------------------------
     def open_profile(self, ref: str) -> bool:
@@ -95,6 +150,9 @@ class MainWindow(QMainWindow):
             self.unsetCursor()
         self.problems = []
         self.session = TwinSession(loaded)
+        self.controller = TeleopController(loaded)
+        self.controller.start()
+        self.settings.last_profile = loaded.label
         index = self.profile_box.findData(loaded.label)
         if index < 0:
             self.profile_box.addItem(loaded.label, loaded.label)
@@ -112,6 +170,11 @@ class MainWindow(QMainWindow):
         self.twin_view.attach(self.renderer)
         self.stack.setCurrentWidget(self.twin_view)
         self.set_view(self.view_box.currentText())
+        self.docks.attach(self.controller)
+        self.engage_action.setChecked(False)
+        self.estop_button.show_latched(False)
+        self._last_fed = None
+        self._feed_timer.start()
         self._wait_ready()
         return True
 
@@ -132,7 +195,12 @@ class MainWindow(QMainWindow):
         check()
 
     def _stop_twin(self) -> None:
+        self._feed_timer.stop()
+        self.docks.detach()
         self.twin_view.detach()
+        if self.controller is not None:
+            self.controller.stop()
+            self.controller = None
         if self.renderer is not None:
             self.renderer.stop()
             self.renderer = None
@@ -140,10 +208,54 @@ class MainWindow(QMainWindow):
             self.session.close()
             self.session = None
 
+    # --- the twin follows the pipeline ---------------------------------------------------------
+    def _feed_twin(self) -> None:
+        if self.controller is None or self.session is None:
+            return
+        cmd = self.controller.latest.get()
+        if cmd is None or cmd is self._last_fed:
+            return
+        self._last_fed = cmd
+        self.session.show_command(cmd.q, cmd.gripper.position)
+
     # --- actions ------------------------------------------------------------------------------
     def set_view(self, name: str) -> None:
         if self.session is not None and self.renderer is not None and name:
             self.renderer.set_camera(camera.preset(self.session.profile, name, RENDER_SIZE[0] / RENDER_SIZE[1]))
+            self.settings.view = name
+
+    def _engage_toggled(self, on: bool) -> None:
+        if self.controller is None:
+            return
+        if on and self.controller.estop.latched:
+            self.engage_action.setChecked(False)
+            self.statusBar().showMessage("E-stop is latched: reset it (Ctrl+R) before engaging", 4000)
+            return
+        self.controller.set_engaged(on)
+        self.statusBar().showMessage("Engaged: the hand drives the arm" if on else "Disengaged: the arm holds", 3000)
+
+    def trigger_estop(self) -> None:
+        if self.controller is None:
+            return
+        self.controller.trip_estop("E-stop pressed in the window")
+        self.engage_action.setChecked(False)
+        self.controller.set_engaged(False)
+        self.estop_button.show_latched(True)
+        self.statusBar().showMessage("E-STOP: every output stopped. Ctrl+R resets.", 10_000)
+
+    def reset_estop(self) -> None:
+        if self.controller is None or not self.controller.estop.latched:
+            return
+        self.controller.reset_estop()
+        self.estop_button.show_latched(False)
+        self.statusBar().showMessage("E-stop reset: engage again to move", 4000)
+
+    def calibrate_origin(self) -> None:
+        if self.controller is not None:
+            self.controller.post(CalibrateOrigin())
+            self.engage_action.setChecked(False)
+            self.controller.set_engaged(False)
+            self.statusBar().showMessage("Origin re-centred on the gripper: engage again", 3000)
 
     def reset_cubes(self) -> None:
         if self.session is not None:
@@ -151,18 +263,69 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Cubes reset", 2000)
 
     def go_home(self) -> None:
-        if self.session is not None:
-            self.session.go_home()
-            self.statusBar().showMessage("Arm at home", 2000)
+        if self.controller is None:
+            return
+        if self.controller.estop.latched:
+            self.statusBar().showMessage("E-stop is latched: reset it (Ctrl+R) first", 4000)
+            return
+        self.engage_action.setChecked(False)
+        self.controller.set_engaged(False)
+        self.controller.post(GoHome())
+        self.statusBar().showMessage("Driving home", 2000)
 
+    def _drag_target(self, *point) -> None:
+        """Ctrl+drag in the twin view: the virtual hand follows the dragged point."""
+        if self.controller is None or not point:
+            return
+        where = point[0] if len(point) == 1 else point
+        if hasattr(where, "__len__") and len(where) == 3:
+            self.controller.virtual.move_to(where)
+
+    def keyPressEvent(self, event) -> None:
+        if self.controller is not None and handle_key(self.controller.virtual, event.key()):
+            event.accept()
+            return
+        super().keyPressEvent(event)
+
+    # --- status ---------------------------------------------------------------------------------
     def _refresh_status(self) -> None:
+        if self.controller is not None:
+            st = self.controller.status()
+            if st.estopped:
+                state = "E-STOP LATCHED"
+            elif st.engaged:
+                state = "ENGAGED"
+            else:
+                state = "holding" + (f" ({st.hold_reason})" if st.hold_reason else "")
+            self.state_label.setText(state)
+            self.pipeline_label.setText(f"Pipeline {st.rate_hz:.0f} Hz, p99 {st.latency_p99_ms:.1f} ms"
+                                        if st.error is None else f"Pipeline stopped: {st.error}")
         if self.renderer is None or not self.twin_view.has_frame:
             self.fps_label.setText("")
             return
         stats = self.renderer.stats()
         self.fps_label.setText(f"{stats.get('last_ms', 0):.0f} ms/frame, {self.twin_view.fps:.0f} fps")
 
+    # --- settings ---------------------------------------------------------------------------------
+    def _restore_layout(self) -> None:
+        try:
+            if self.settings.window_geometry:
+                self.restoreGeometry(QByteArray(base64.b64decode(self.settings.window_geometry)))
+            if self.settings.window_state:
+                self.restoreState(QByteArray(base64.b64decode(self.settings.window_state)))
+            if self.settings.view:
+                self.view_box.setCurrentText(self.settings.view)
+        except (ValueError, TypeError):
+            pass  # a damaged layout is not worth a message: the default one is used
+
     def closeEvent(self, event) -> None:
         self._status_timer.stop()
+        if self.remember:
+            self.settings.window_geometry = base64.b64encode(bytes(self.saveGeometry())).decode()
+            self.settings.window_state = base64.b64encode(bytes(self.saveState())).decode()
+            try:
+                self.settings.save()
+            except OSError as exc:
+                self.statusBar().showMessage(f"settings not saved: {exc}", 5000)
         self._stop_twin()
         super().closeEvent(event)

@@ -36,7 +36,9 @@ def test_the_virtual_controller_moves_the_twin_tcp(controller):
     start_q = c.latest.get().q.copy()
     c.set_engaged(True)
     assert wait_for(lambda: c.latest.get().engaged)
-    c.virtual.nudge((0.0, 0.0, 0.05))
+    for _ in range(5):  # 1 cm steps: one 5 cm step would be a tracking jump (and let go)
+        c.virtual.nudge((0.0, 0.0, 0.01))
+        time.sleep(0.05)
     assert wait_for(lambda: np.linalg.norm(c.latest.get().q - start_q) > 0.05)
     time.sleep(1.0)
     # The audit's own FK (not the pipeline's) says the TCP rose by the 5 cm asked.
@@ -74,8 +76,11 @@ def test_home_drives_back_within_the_caps(controller):
     commands = []
     c.runner.sinks.append(commands.append)
     c.set_engaged(True)
-    c.virtual.nudge((0.05, 0.0, 0.03))
-    time.sleep(1.0)
+    assert wait_for(lambda: c.latest.get() is not None and c.latest.get().engaged)
+    for _ in range(4):
+        c.virtual.nudge((0.01, 0.0, 0.01))
+        time.sleep(0.05)
+    assert wait_for(lambda: np.abs(c.latest.get().q - c.pipeline.kin.home).max() > 0.02)
     c.set_engaged(False)
     c.post(GoHome())
     assert wait_for(lambda: not c.pipeline.homing and np.allclose(c.latest.get().q, c.pipeline.kin.home, atol=1e-4),

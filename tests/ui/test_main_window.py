@@ -27,7 +27,7 @@ def _gone(pid: int) -> bool:
 
 @pytest.fixture
 def window(qtbot):
-    win = MainWindow(robot="ur3_t42")
+    win = MainWindow(robot="ur3_t42", remember=False)
     qtbot.addWidget(win)
     win.show()
     yield win
@@ -56,18 +56,27 @@ def test_reset_cubes_and_home_publish_the_twin_state(window, qtbot):
     for body in (b for n, b in session.world.objects.items() if n.startswith("cube:")):
         p.resetBasePositionAndOrientation(body, (0.3, 0.3, 0.4), (0, 0, 0.38, 0.92),
                                           physicsClientId=session.world.cid)
-    session.world.set_arm([j.lower + 0.1 for j in session.profile.arm.joints])
     seen = []
     session.state_changed.connect(seen.append)
     window.reset_action.trigger()
-    window.home_action.trigger()
-    assert len(seen) == 2
-    cubes = {k: v for k, v in seen[0].objects.items() if k.startswith("cube:")}
+    assert seen, "reset cubes publishes the twin state at once"
+    cubes = {k: v for k, v in seen[-1].objects.items() if k.startswith("cube:")}
     task = session.profile.task
     for cube in task.cubes:
         assert cubes[f"cube:{cube.name}"][0] == pytest.approx(task.cube_position(cube))
         assert cubes[f"cube:{cube.name}"][1] == pytest.approx((0, 0, 0, 1))
-    assert [seen[1].joints[n] for n in session.profile.arm.joint_names] == pytest.approx(session.profile.arm.home)
+    # Move the arm with the virtual controller, then Home drives it back through the pipeline.
+    names = session.profile.arm.joint_names
+    window.engage_action.trigger()
+    qtbot.waitUntil(lambda: window.controller.status().engaged, timeout=5_000)
+    for _ in range(4):  # small steps: a single 5 cm step is a tracking jump, which lets go
+        window.controller.virtual.nudge((0.01, 0.0, 0.01))
+        qtbot.wait(50)
+    qtbot.waitUntil(lambda: abs(seen[-1].joints[names[1]] - session.profile.arm.home[1]) > 0.02, timeout=10_000)
+    window.home_action.trigger()
+    assert not window.engage_action.isChecked()
+    qtbot.waitUntil(lambda: [seen[-1].joints[n] for n in names] == pytest.approx(session.profile.arm.home, abs=1e-4),
+                    timeout=15_000)
 
 
 def test_invalid_profile_shows_the_same_lines_as_the_cli(qtbot, tmp_path):
@@ -102,7 +111,7 @@ def test_switching_profile_replaces_the_renderer(window, qtbot):
 
 
 def test_closing_the_window_stops_the_renderer_process(qtbot):
-    win = MainWindow(robot="ur3_t42")
+    win = MainWindow(robot="ur3_t42", remember=False)
     qtbot.addWidget(win)
     win.show()
     qtbot.waitUntil(lambda: win.renderer is not None and win.renderer.pid is not None, timeout=30_000)

@@ -12,6 +12,8 @@ Why saving works the way it does:
   cannot be made in place (see patch_yaml_text), the file is dumped whole, which loses its comments
   (the backup keeps them).
 - A variant (`baxter:left`) is edited in its overlay, so the other variants keep their limits.
+- What is written is every draft field that differs from the file as it is at save time; other
+  fields of the file, even ones edited on disk after loading, are left as they are.
 """
 
 from __future__ import annotations
@@ -271,14 +273,16 @@ def _candidate(draft: LimitsDraft, loaded: LoadedProfile, target: Path | None = 
         raise _Unreadable(exc.problems) from None
     except (OSError, YamlSyntaxError) as exc:  # it changed between two reads
         raise _Unreadable([Problem(display_path(loaded.path), "", f"cannot be read ({exc})")]) from None
-    if current != loaded.profile:
-        # Writing now would silently undo whatever changed the file since it was loaded.
-        raise _Unreadable([Problem(display_path(loaded.path), "", "changed on disk since it was loaded; "
-                                                                  "load the profile again before editing its limits")])
+    on_disk = LimitsDraft.from_profile(current)
+    if [j.name for j in on_disk.joints] != [j.name for j in draft.joints]:
+        raise _Unreadable([Problem(display_path(loaded.path), "arm.joints",
+                                   "lists other joints than the profile being edited; load it again")])
     effective = deep_merge(source_raw, source_raw["variants"][variant]) if variant else source_raw
     file_raw = copy.deepcopy(source_raw)
     prefix: Loc = ("variants", variant) if variant else ()
-    for loc, value in _edits(draft, LimitsDraft.from_profile(loaded.profile), effective):
+    # Against the file as it is now, not as it was loaded: the values the draft shows are written
+    # (live edits made in the panels since loading included), anything else edited on disk stays.
+    for loc, value in _edits(draft, on_disk, effective):
         _set_in(file_raw, prefix + loc, value)
     effective = deep_merge(file_raw, file_raw["variants"][variant]) if variant else file_raw
     return _Candidate(target, label, source_text, source_raw, file_raw, effective)

@@ -14,6 +14,9 @@ from telesim_gui.core.motion.fastmath import clip
 
 FEEDBACK_SHARE = 0.5
 FEEDFORWARD_TAU_S = 0.02
+# A target unchanged for longer than this has stopped (a tracker sends every 11 ms at 90 Hz):
+# its last velocity must not be fed forward any more, or the arm would settle beside it.
+FEEDFORWARD_HOLD_S = 0.03
 
 
 def braking_speed(distance, accel, dt):
@@ -66,6 +69,8 @@ class JointLimiter:
             alpha = 1.0 - np.exp(-self.cycles_since_change * dt / FEEDFORWARD_TAU_S)
             self.v_ff = self.v_ff + alpha * (measured - self.v_ff)
             self.cycles_since_change = 0
+        elif self.cycles_since_change * dt > FEEDFORWARD_HOLD_S:
+            self.v_ff = np.zeros_like(q_target)
         self.prev_target = q_target.copy()
         v_ff = clip(self.v_ff, -vmax, vmax)
         err = q_target - q

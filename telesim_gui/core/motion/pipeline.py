@@ -144,6 +144,7 @@ class MotionPipeline:
     def go_home(self) -> None:
         """Drive to home at the caps, collision-checked, while disengaged (engaging cancels it)."""
         self.homing = not self.estopped
+        self.safety.limiter.forget_target()  # home is a new target, not the hand's moving one
 
     def apply_limits(self, profile) -> str | None:
         """New joint limits, caps, planes, workspace and gripper limits, at once; or why not.

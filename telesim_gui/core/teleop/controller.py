@@ -21,7 +21,13 @@ from telesim_gui.core.events import Emitter
 from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.runner import PipelineRunner
-from telesim_gui.core.teleop.commands import ApplyLimits, CalibrateOrigin, GoHome, ResetEStop, SetEngaged
+from telesim_gui.core.teleop.commands import (
+    ApplyLimits,
+    CalibrateOrigin,
+    GoHome,
+    ResetEStop,
+    SetEngaged,
+)
 from telesim_gui.core.teleop.estop import EStopLatch
 from telesim_gui.core.teleop.limits_model import LimitsModel
 from telesim_gui.core.teleop.telemetry import Telemetry

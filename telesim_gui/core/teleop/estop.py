@@ -7,6 +7,7 @@ flight are dropped at the output gate, so no command reaches a robot while latch
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable
@@ -38,10 +39,8 @@ class EStopLatch:
             if first:
                 self.reason, self.tripped_at = reason, time.monotonic()
         for stop in list(self._stoppers):  # every time: a second press stops again
-            try:
+            with contextlib.suppress(Exception):  # one failing output must not spare the others
                 stop()
-            except Exception:  # noqa: BLE001 - one failing output must not spare the others
-                pass
         if first:
             self.changed.emit(True)
 

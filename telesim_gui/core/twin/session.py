@@ -27,6 +27,12 @@ class TwinSession:
         self.world.reset_cubes()
         self.state_changed.emit(self.world.state())
 
+    def show_command(self, q, gripper_position: float) -> None:
+        """Mirror a released command: the arm and the gripper as the pipeline left them."""
+        self.world.set_arm(q)
+        self.world.set_gripper(gripper_position)
+        self.state_changed.emit(self.world.state())
+
     def go_home(self) -> None:
         self.world.set_arm(self.profile.arm.home)
         self.state_changed.emit(self.world.state())

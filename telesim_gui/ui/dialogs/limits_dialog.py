@@ -213,6 +213,12 @@ class LimitsDialog(QDialog):
         for loc in [loc for loc in self._editors if loc[:2] == ("safety", "planes")]:
             del self._editors[loc]
         table = self.plane_table
+        old = [table.cellWidget(r, c) for r in range(table.rowCount()) for c in range(table.columnCount())]
+        table.setRowCount(0)
+        for widget in filter(None, old):
+            # Out of the tree now, not at the next event loop pass: a stale row must not be found by name.
+            widget.setParent(None)
+            widget.deleteLater()
         table.setRowCount(len(self.draft.planes))
         for i in range(len(self.draft.planes)):
             base = ("safety", "planes", i)

@@ -1,0 +1,63 @@
+"""What the app remembers between sessions: last profile, device ports, window layout.
+
+A small JSON file in the user's config folder. A missing or corrupt file gives the defaults
+(and a corrupt one is kept aside as .corrupt, not overwritten unseen): settings must never stop
+the app from opening.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+from telesim_gui.core.paths import user_config_dir
+
+FILE_NAME = "settings.json"
+
+
+@dataclass
+class AppSettings:
+    last_profile: str | None = None
+    udp_host: str = "127.0.0.1"
+    udp_port: int = 5005
+    serial_port: str = ""
+    rosbridge_url: str = "ws://localhost:9090"
+    window_geometry: str = ""  # base64 from QMainWindow.saveGeometry(), opaque here
+    window_state: str = ""  # base64 from QMainWindow.saveState()
+    view: str = ""
+    extra: dict = field(default_factory=dict)
+
+    @staticmethod
+    def path() -> Path:
+        return user_config_dir() / FILE_NAME
+
+    @classmethod
+    def load(cls) -> tuple[AppSettings, str | None]:
+        """(settings, a message if the file could not be used)."""
+        path = cls.path()
+        if not path.exists():
+            return cls(), None
+        try:
+            raw = json.loads(path.read_text(encoding="utf-8"))
+            if not isinstance(raw, dict):
+                raise ValueError("not a JSON object")
+            known = {f.name for f in fields(cls)}
+            settings = cls(**{k: v for k, v in raw.items() if k in known})
+            settings.udp_port = int(settings.udp_port)
+            return settings, None
+        except (OSError, ValueError, TypeError) as exc:
+            aside = path.with_suffix(".json.corrupt")
+            try:
+                os.replace(path, aside)
+            except OSError:
+                aside = path
+            return cls(), f"{path}: settings could not be read ({exc}); using defaults (old file kept as {aside.name})"
+
+    def save(self) -> None:
+        path = self.path()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(asdict(self), indent=2), encoding="utf-8")
+        os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a file

@@ -1,0 +1,53 @@
+"""The docks around the twin view: one panel each, re-attached when the profile changes.
+
+Panels observe the controller's models; they are rebuilt for each profile (joints, planes and
+fingers differ between robots), the docks themselves stay so the layout is remembered.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QDockWidget, QLabel
+
+
+class Docks:
+    def __init__(self, window):
+        self.window = window
+        self.docks: dict[str, QDockWidget] = {}
+        for key, title, area in (("connection", "Connection", Qt.DockWidgetArea.LeftDockWidgetArea),
+                                 ("safety", "Safety", Qt.DockWidgetArea.RightDockWidgetArea),
+                                 ("gripper", "Gripper", Qt.DockWidgetArea.RightDockWidgetArea),
+                                 ("pipeline", "Pipeline", Qt.DockWidgetArea.LeftDockWidgetArea),
+                                 ("plots", "Live plots", Qt.DockWidgetArea.BottomDockWidgetArea)):
+            dock = QDockWidget(title, window)
+            dock.setObjectName(f"dock-{key}")  # saveState() finds docks by name
+            dock.setWidget(QLabel("—"))
+            window.addDockWidget(area, dock)
+            self.docks[key] = dock
+        window.tabifyDockWidget(self.docks["safety"], self.docks["gripper"])
+        self.docks["safety"].raise_()
+        self.panels: dict[str, object] = {}
+
+    def attach(self, controller) -> None:
+        self.detach()
+        for key, panel in build_panels(controller).items():
+            self.docks[key].setWidget(panel)
+            self.panels[key] = panel
+
+    def detach(self) -> None:
+        for key, panel in self.panels.items():
+            stop = getattr(panel, "stop", None)
+            if stop is not None:
+                stop()
+            self.docks[key].setWidget(QLabel("—"))
+            panel.deleteLater()
+        self.panels = {}
+
+
+def build_panels(controller) -> dict:
+    """The panels for one controller (imported here: the panels package is large)."""
+    try:
+        from telesim_gui.ui.panels import build_all
+    except ImportError:
+        return {}
+    return build_all(controller)
