@@ -41,6 +41,11 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--duration", type=float, default=10.0, help="seconds per script")
     bench.add_argument("--scripts", help="comma-separated subset of the built-in scripts")
     bench.add_argument("--json", action="store_true")
+    bench_gui = sub.add_parser("bench-gui", help="benchmark the window, renderer and pipeline running together")
+    bench_gui.add_argument("--robot", dest="bench_robot", default=None)
+    bench_gui.add_argument("--seconds", type=float, default=20.0)
+    bench_gui.add_argument("--script", default="figure8", help="built-in script driving the pipeline")
+    bench_gui.add_argument("--json", action="store_true")
     robot = sub.add_parser("robot", help="check or create a robot profile")
     robot_sub = robot.add_subparsers(dest="robot_command", required=True)
     check = robot_sub.add_parser("check", help="validate a profile and report what the arm can reach")
@@ -205,6 +210,28 @@ def cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_gui(args) -> int:
+    from telesim_gui.core.motion.scripts import SCRIPTS
+
+    if not args.seconds > 0:
+        return _bad(["bench-gui: --seconds must be positive"])
+    if args.script not in SCRIPTS:
+        return _bad([f"bench-gui: --script: unknown script '{args.script}' (built-in: {', '.join(SCRIPTS)})"])
+    loaded, code = _load_or_bad(args.bench_robot)
+    if loaded is None:
+        return code
+    from telesim_gui.ui.bench_gui import bench_gui, format_bench_gui
+
+    ref = str(loaded.path) if loaded.origin == "file" else loaded.label
+    try:
+        result = bench_gui(ref, args.seconds, args.renderer, args.script,
+                           progress=None if args.json else (lambda m: print(f"  {m}…", file=sys.stderr)))
+    except RuntimeError as exc:
+        return _bad([f"bench-gui: {exc}"])
+    print(json.dumps(result, indent=2) if args.json else format_bench_gui(result))
+    return EXIT_OK
+
+
 def cmd_gui(args) -> int:
     from telesim_gui.ui.app import run_gui
 
@@ -220,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_run(args)
         if args.command == "bench":
             return cmd_bench(args)
+        if args.command == "bench-gui":
+            return cmd_bench_gui(args)
         if args.command == "robot":
             return cmd_robot_check(args) if args.robot_command == "check" else cmd_robot_new(args)
         return cmd_gui(args)

@@ -8,6 +8,7 @@ status) into the twin view and the status bar on timers.
 from __future__ import annotations
 
 import base64
+from dataclasses import replace
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
@@ -120,6 +121,10 @@ class MainWindow(QMainWindow):
                                          tip="Stop every output at once")
         self.reset_estop_action = self._action("Reset E-stop", "Ctrl+R", self.reset_estop)
         bar.addAction(self.reset_estop_action)
+        bar.addSeparator()
+        self.limits_action = self._action("Safety limits…", "Ctrl+L", self.edit_limits,
+                                          tip="Edit and save the robot's safety limits")
+        bar.addAction(self.limits_action)
 
     def _build_status_bar(self) -> None:
         self.robot_label = QLabel()
@@ -273,6 +278,24 @@ class MainWindow(QMainWindow):
         self.controller.post(GoHome())
         self.statusBar().showMessage("Driving home", 2000)
 
+    def edit_limits(self) -> None:
+        """The limits dialog edits the running profile; a save applies to the pipeline at once."""
+        if self.controller is None:
+            return
+        from telesim_gui.ui.dialogs.limits_dialog import LimitsDialog
+
+        controller = self.controller
+        loaded = replace(controller.loaded, profile=controller.limits.profile)
+
+        def applied(saved) -> None:
+            if controller is self.controller:
+                controller.loaded = saved  # a saved built-in now lives in the user's folder
+                controller.limits.replace(saved.profile)
+                self.statusBar().showMessage(f"Limits saved to {saved.path} and applied", 6000)
+
+        self.limits_dialog = LimitsDialog(loaded, on_applied=applied, parent=self)
+        self.limits_dialog.open()
+
     def _drag_target(self, *point) -> None:
         """Ctrl+drag in the twin view: the virtual hand follows the dragged point."""
         if self.controller is None or not point:
@@ -298,6 +321,8 @@ class MainWindow(QMainWindow):
             else:
                 state = "holding" + (f" ({st.hold_reason})" if st.hold_reason else "")
             self.state_label.setText(state)
+            if self.engage_action.isChecked() and not self.controller.pipeline.operator_enabled:
+                self.engage_action.setChecked(False)  # the gate closed elsewhere (a new source)
             self.pipeline_label.setText(f"Pipeline {st.rate_hz:.0f} Hz, p99 {st.latency_p99_ms:.1f} ms"
                                         if st.error is None else f"Pipeline stopped: {st.error}")
         if self.renderer is None or not self.twin_view.has_frame:

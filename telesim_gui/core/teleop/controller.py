@@ -62,6 +62,8 @@ class TeleopController:
     def __init__(self, loaded: LoadedProfile, settings: PipelineSettings | None = None):
         self.loaded = loaded
         self.pipeline = MotionPipeline(loaded, settings)
+        # With a window, nothing moves until the experimenter engages there, whatever the device.
+        self.pipeline.operator_enabled = False
         home_p, home_q = self.pipeline.kin.tcp_pose(self.pipeline.kin.home)
         self.virtual = VirtualController(home_p, home_q)
         self.source: PoseSource = self.virtual
@@ -110,12 +112,11 @@ class TeleopController:
         self.post(ResetEStop())
 
     def set_source(self, source: PoseSource) -> None:
-        """Swap the pose source; the clutch lets go (a new device is never bound mid-motion)."""
+        """Swap the pose source; the clutch lets go and the engage gate closes."""
         old = self.source
         source.connect()
         self.source = self.runner.source = source
-        self.post(SetEngaged(False))
-        self.post(SetEngaged(True))  # gate open again, but binding needs a fresh press
+        self.post(SetEngaged(False))  # the experimenter engages the new device deliberately
         if old is not self.virtual:
             old.close()
 

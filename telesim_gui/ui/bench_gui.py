@@ -1,0 +1,164 @@
+"""`telesim-gui bench-gui`: the real window, the renderer and the pipeline together, measured.
+
+It opens the main window on a profile, drives the pipeline with a built-in script (engaged, so
+the twin moves every cycle and the renderer has a new scene to draw all the time), and reports:
+painted frames per second, event-loop stall p99/max, the pipeline's rate and cycle p99 while the
+GUI runs, resident memory (the app plus its renderer process), and — in the same run, for the
+same scene and size — the frame rate TinyRenderer gives.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+from PySide6.QtCore import QElapsedTimer, QTimer
+from PySide6.QtWidgets import QApplication
+
+from telesim_gui.core.devices.sources import open_source
+from telesim_gui.render.process import RendererProcess
+from telesim_gui.ui.main_window import RENDER_SIZE, MainWindow
+
+PROBE_MS = 5  # the stall probe's period: a gap beyond it is time the event loop was busy
+READY_TIMEOUT_S = 120
+TINY_SECONDS = 6.0
+
+
+def _rss_mb(pid: int | str = "self") -> float:
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            for line in fh:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024
+    except (FileNotFoundError, ProcessLookupError, ValueError):
+        pass
+    return float("nan")
+
+
+def _spin(app: QApplication, seconds: float, until=None) -> bool:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        app.processEvents()
+        if until is not None and until():
+            return True
+        time.sleep(0.002)
+    return until is None
+
+
+def _tiny_fps(ref: str, app: QApplication, scene_state, camera_view) -> dict:
+    """TinyRenderer on the same scene and size, drawing continuously, in its own process."""
+    tiny = RendererProcess(ref, *RENDER_SIZE, prefer="tiny", max_fps=120, on_change_only=False)
+    tiny.start()
+    try:
+        if not _spin(app, READY_TIMEOUT_S, lambda: tiny.wait_ready(0) or tiny.error):
+            return {"fps": float("nan"), "mean_ms": float("nan"), "error": "TinyRenderer did not start"}
+        if tiny.error:
+            return {"fps": float("nan"), "mean_ms": float("nan"), "error": tiny.error}
+        if scene_state is not None:
+            tiny.set_state(scene_state)
+        if camera_view is not None:
+            tiny.set_camera(camera_view)
+        first = tiny.stats()["frames"]
+        start = time.monotonic()
+        _spin(app, TINY_SECONDS)
+        stats = tiny.stats()
+        return {"fps": (stats["frames"] - first) / (time.monotonic() - start), "mean_ms": stats["mean_ms"]}
+    finally:
+        tiny.stop()
+
+
+def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "auto", script: str = "figure8",
+              progress=None) -> dict:
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    say = progress or (lambda _m: None)
+    window = MainWindow(robot=robot, renderer=renderer, remember=False)
+    window.show()
+    try:
+        if window.controller is None:
+            raise RuntimeError("; ".join(window.problems) or "the profile did not open")
+        say("waiting for the renderer")
+        if not _spin(app, READY_TIMEOUT_S, lambda: window.twin_view.painted_frames > 0 or bool(window.renderer.error)):
+            raise RuntimeError(f"no frame was painted within {READY_TIMEOUT_S} s")
+        if window.renderer.error:
+            raise RuntimeError(window.renderer.error)
+        controller = window.controller
+        home = controller.pipeline.kin.tcp_pose(controller.pipeline.kin.home)
+        controller.set_source(open_source(f"script:{script}", controller.loaded.profile, home))
+        window.engage_action.trigger()  # as the experimenter would; the script presses its own button too
+        _spin(app, 1.5)  # let the arm get going
+
+        gaps: list[float] = []
+        clock = QElapsedTimer()
+        clock.start()
+        last = {"ms": clock.nsecsElapsed() / 1e6}
+
+        def probe():
+            now = clock.nsecsElapsed() / 1e6
+            gaps.append(now - last["ms"])
+            last["ms"] = now
+
+        timer = QTimer()
+        timer.setInterval(PROBE_MS)
+        timer.timeout.connect(probe)
+        say(f"measuring for {seconds:.0f} s")
+        painted0, cycles0 = window.twin_view.painted_frames, controller.runner.cycles
+        cycle_index0 = len(controller.runner.cycle_s)
+        rendered0 = window.renderer.stats()["frames"]
+        t0 = time.monotonic()
+        timer.start()
+        rss_peak = 0.0
+        end = t0 + seconds
+        while time.monotonic() < end:
+            _spin(app, min(1.0, end - time.monotonic()))
+            rss_peak = max(rss_peak, _rss_mb() + _rss_mb(window.renderer.pid))
+        timer.stop()
+        elapsed = time.monotonic() - t0
+        painted = window.twin_view.painted_frames - painted0
+        cycles = controller.runner.cycles - cycles0
+        recent = list(controller.runner.cycle_s)[cycle_index0 - len(controller.runner.cycle_s):] \
+            if cycle_index0 < len(controller.runner.cycle_s) else list(controller.runner.cycle_s)
+        stall = np.maximum(np.array(gaps[1:]) - PROBE_MS, 0.0) if len(gaps) > 1 else np.array([0.0])
+        render_stats = window.renderer.stats()
+        result = {
+            "robot": controller.loaded.label,
+            "seconds": elapsed,
+            "view": {"width": RENDER_SIZE[0], "height": RENDER_SIZE[1]},
+            "renderer": window.renderer.renderer_detail,
+            "painted_fps": painted / elapsed,
+            "rendered_fps": (render_stats["frames"] - rendered0) / elapsed,
+            "render_ms": {"mean": render_stats["mean_ms"], "p99": render_stats["p99_ms"]},
+            "stall_ms": {"p99": float(np.percentile(stall, 99)), "max": float(stall.max())},
+            "pipeline": {"rate_hz": cycles / elapsed,
+                         "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
+                         "overruns": controller.runner.overruns},
+            "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid)},
+        }
+        say("TinyRenderer on the same scene")
+        view = None
+        if window.session is not None:
+            from telesim_gui.render import camera
+
+            view = camera.preset(window.session.profile, window.view_box.currentText(), RENDER_SIZE[0] / RENDER_SIZE[1])
+        ref = str(controller.loaded.path) if controller.loaded.origin == "file" else controller.loaded.label
+        tiny = _tiny_fps(ref, app, window.session.state() if window.session else None, view)
+        result["tiny"] = tiny
+        result["speedup_vs_tiny"] = result["rendered_fps"] / tiny["fps"] if tiny.get("fps") else float("nan")
+        return result
+    finally:
+        window.close()
+        app.processEvents()
+
+
+def format_bench_gui(r: dict) -> str:
+    return "\n".join([
+        f"{r['robot']}: {r['view']['width']}×{r['view']['height']} view, {r['seconds']:.0f} s, {r['renderer']}",
+        f"  painted {r['painted_fps']:5.1f} fps   rendered {r['rendered_fps']:5.1f} fps "
+        f"(draw {r['render_ms']['mean']:.0f} ms mean, {r['render_ms']['p99']:.0f} ms p99)",
+        f"  event-loop stall p99 {r['stall_ms']['p99']:.1f} ms, max {r['stall_ms']['max']:.1f} ms",
+        f"  pipeline {r['pipeline']['rate_hz']:.0f} Hz, cycle p99 {r['pipeline']['cycle_p99_ms']:.2f} ms, "
+        f"{r['pipeline']['overruns']} overruns",
+        f"  memory peak {r['rss_mb']['peak']:.0f} MB (app {r['rss_mb']['app']:.0f} + renderer {r['rss_mb']['renderer']:.0f})",
+        f"  TinyRenderer, same scene: {r['tiny'].get('fps', float('nan')):.1f} fps → "
+        f"{r['speedup_vs_tiny']:.1f}× with {r['renderer']}",
+    ])
