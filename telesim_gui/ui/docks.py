@@ -45,9 +45,6 @@ class Docks:
 
 
 def build_panels(controller) -> dict:
-    """The panels for one controller (imported here: the panels package is large)."""
-    try:
-        from telesim_gui.ui.panels import build_all
-    except ImportError:
-        return {}
+    from telesim_gui.ui.panels import build_all
+
     return build_all(controller)

@@ -1,0 +1,147 @@
+"""The live safety limits: planes, joint-limit margin, speed caps and the workspace box.
+
+Every edit goes to LimitsModel, which validates it and hands it to the running pipeline; the
+panel only shows what the model holds, so a refused edit snaps back to the value in force and
+its reason appears at the bottom.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import (
+    QAbstractItemView,
+    QFormLayout,
+    QGridLayout,
+    QGroupBox,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QTableWidget,
+    QTableWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from telesim_gui.core.teleop.limits_model import LimitsModel
+from telesim_gui.ui.panels.bridge import GuiBridge
+from telesim_gui.ui.panels.plane_table import PlaneTable
+from telesim_gui.ui.panels.widgets import NumberBox, show_value
+
+AXES = "xyz"
+
+
+class SafetyPanel(QWidget):
+    def __init__(self, limits: LimitsModel, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("safety-panel")
+        self.limits = limits
+        layout = QVBoxLayout(self)
+        layout.addWidget(self._plane_group(), 1)
+        layout.addWidget(self._caps_group())
+        layout.addWidget(self._workspace_group())
+        self.rejection = QLabel()
+        self.rejection.setObjectName("safety-rejection")
+        self.rejection.setWordWrap(True)
+        self.rejection.setStyleSheet("color: #b00020;")
+        self.rejection.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        layout.addWidget(self.rejection)
+        GuiBridge(limits.changed, self._on_changed, self)
+        GuiBridge(limits.rejected, self._on_rejected, self)
+        self.refresh()
+
+    # --- building ----------------------------------------------------------------------------
+    def _plane_group(self) -> QGroupBox:
+        group = QGroupBox("Safety planes (the robot stays on the side the normal points to)")
+        self.planes = PlaneTable(self.limits)
+        add = QPushButton("Add plane")
+        add.setObjectName("add-plane")
+        add.clicked.connect(self.add_plane)
+        box = QVBoxLayout(group)
+        box.addWidget(self.planes)
+        box.addWidget(add, 0, Qt.AlignmentFlag.AlignLeft)
+        return group
+
+    def _caps_group(self) -> QGroupBox:
+        group = QGroupBox("Margin and speed caps")
+        form = QFormLayout(group)
+        self.joint_margin = NumberBox(lo=-1.0, hi=10.0)
+        self.joint_margin.setObjectName("joint-margin")
+        self.joint_margin.valueChanged.connect(self.limits.set_joint_margin)
+        form.addRow("Joint-limit margin (rad)", self.joint_margin)
+        # 0 stays reachable so the schema, not the box, says why a zero scale is refused.
+        self.speed_scale = NumberBox(lo=0.0, hi=1.0, step=0.05)
+        self.speed_scale.setObjectName("speed-scale")
+        self.speed_scale.valueChanged.connect(self.limits.set_speed_scale)
+        form.addRow("Speed scale (0–1], on every cap", self.speed_scale)
+        joints = self.limits.profile.arm.joints
+        self.caps = QTableWidget(len(joints), 2)
+        self.caps.setObjectName("velocity-caps")
+        self.caps.setHorizontalHeaderLabels(["Velocity cap /s", "In force (× scale)"])
+        self.caps.setVerticalHeaderLabels([j.name for j in joints])
+        self.caps.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
+        self.caps.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
+        for row in range(len(joints)):
+            box = NumberBox(step=0.05)
+            box.setObjectName(f"velocity-cap-{row}")
+            box.valueChanged.connect(lambda v, row=row: self.limits.set_joint_velocity_cap(row, v))
+            self.caps.setCellWidget(row, 0, box)
+            effective = QTableWidgetItem()
+            effective.setFlags(Qt.ItemFlag.ItemIsEnabled)  # read-only: derived from the two above
+            self.caps.setItem(row, 1, effective)
+        self.caps.resizeRowsToContents()
+        form.addRow(self.caps)
+        return group
+
+    def _workspace_group(self) -> QGroupBox:
+        group = QGroupBox("Workspace box the TCP stays in (m, robot base frame)")
+        grid = QGridLayout(group)
+        self.workspace: dict[tuple[str, int], NumberBox] = {}
+        for col, axis in enumerate(AXES, start=1):
+            grid.addWidget(QLabel(axis), 0, col, Qt.AlignmentFlag.AlignCenter)
+        for row, end in enumerate(("min", "max"), start=1):
+            grid.addWidget(QLabel(end), row, 0)
+            for k in range(3):
+                box = NumberBox()
+                box.setObjectName(f"workspace-{end}-{AXES[k]}")
+                box.valueChanged.connect(lambda v, end=end, k=k: self._set_workspace(end, k, v))
+                self.workspace[(end, k)] = box
+                grid.addWidget(box, row, k + 1)
+        return group
+
+    # --- editing -----------------------------------------------------------------------------
+    def add_plane(self) -> bool:
+        """A new plane on the workspace floor, facing up: it forbids nothing the box does not
+        already forbid, so adding it changes no motion until the experimenter moves it."""
+        safety = self.limits.profile.safety
+        taken = {p.name for p in safety.planes}
+        name = next(f"plane {n}" for n in range(1, len(taken) + 2) if f"plane {n}" not in taken)
+        lo = safety.workspace.min
+        return self.limits.add_plane(name, (0.0, 0.0, lo[2]), (0.0, 0.0, 1.0), slow_band=0.0)
+
+    def _set_workspace(self, end: str, k: int, value: float) -> None:
+        box = self.limits.profile.safety.workspace
+        corners = {"min": list(box.min), "max": list(box.max)}
+        corners[end][k] = value
+        self.limits.set_workspace(corners["min"], corners["max"])
+
+    # --- showing -----------------------------------------------------------------------------
+    def refresh(self) -> None:
+        profile = self.limits.profile
+        safety = profile.safety
+        self.planes.refresh()
+        show_value(self.joint_margin, safety.joint_margin)
+        show_value(self.speed_scale, safety.speed_scale)
+        for row, joint in enumerate(profile.arm.joints):
+            show_value(self.caps.cellWidget(row, 0), joint.velocity)
+            self.caps.item(row, 1).setText(f"{joint.velocity * safety.speed_scale:.3g}")
+        for (end, k), box in self.workspace.items():
+            show_value(box, getattr(safety.workspace, end)[k])
+
+    def _on_changed(self, _profile) -> None:
+        self.rejection.clear()  # the last edit went through: an older refusal no longer applies
+        self.refresh()
+
+    def _on_rejected(self, message: str) -> None:
+        if not message.startswith("gripper"):  # the gripper panel shows its own
+            self.rejection.setText(f"Not applied — {message}")
+        self.refresh()  # the refused value snaps back to the one in force

@@ -1,0 +1,119 @@
+"""The connection panel swaps the pose source and (dis)connects the outputs; bad input is a
+message in the panel, and the virtual controller keeps driving."""
+
+from __future__ import annotations
+
+import socket
+
+import pytest
+
+from telesim_gui.core.devices.udp_source import UdpPoseSource
+from telesim_gui.core.motion.scripts import ScriptedSource
+from telesim_gui.ui.panels import ConnectionPanel
+from telesim_gui.ui.panels.source_choice import SCRIPT, UDP
+
+from .conftest import show
+
+
+@pytest.fixture
+def panel(qtbot, controller):
+    return show(qtbot, ConnectionPanel(controller))
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def choose_udp(panel, port) -> None:
+    panel.kind.setCurrentIndex(panel.kind.findData(UDP))
+    panel.host.setText("127.0.0.1")
+    panel.port.setText(str(port))
+
+
+def test_connecting_udp_on_a_free_port_makes_it_the_source(panel, controller, qtbot):
+    choose_udp(panel, free_udp_port())
+    panel.connect_button.click()
+    assert isinstance(controller.source, UdpPoseSource)
+    assert controller.source.status().state == "connected"
+    assert controller.runner.source is controller.source
+    assert panel.message.text() == ""
+    qtbot.waitUntil(lambda: "connected" in panel.source_state.text() and "udp://" in panel.source_state.text())
+    udp = controller.source
+    panel.disconnect_button.click()
+    assert controller.source is controller.virtual
+    assert udp.status().state == "disconnected"  # the port is released
+
+
+def test_reconnecting_the_same_port_does_not_collide_with_itself(panel, controller):
+    choose_udp(panel, free_udp_port())
+    panel.connect_button.click()
+    first = controller.source
+    panel.device_id.setText("right-hand")
+    panel.connect_button.click()
+    assert controller.source is not first and controller.source.status().state == "connected"
+    assert controller.source.device_id == "right-hand"
+    assert panel.message.text() == ""
+
+
+def test_a_non_numeric_port_is_a_message(panel, controller):
+    choose_udp(panel, "98x0")
+    panel.connect_button.click()
+    assert panel.message.text() == "The port must be a whole number 0–65535, not '98x0'."
+    assert controller.source is controller.virtual
+
+
+def test_a_port_in_use_is_a_message_and_the_virtual_controller_drives(panel, controller):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        choose_udp(panel, taken.getsockname()[1])
+        panel.connect_button.click()
+    assert "Address already in use" in panel.message.text()
+    assert "virtual controller" in panel.message.text()
+    assert "Traceback" not in panel.message.text()
+    assert controller.source is controller.virtual
+
+
+def test_a_remote_host_is_refused_with_the_sources_reason(panel, controller):
+    choose_udp(panel, free_udp_port())
+    panel.host.setText("0.0.0.0")
+    panel.connect_button.click()
+    assert "only loopback" in panel.message.text()
+    assert controller.source is controller.virtual
+
+
+def test_a_scripted_hand_drives_the_pipeline(panel, controller, qtbot):
+    panel.kind.setCurrentIndex(panel.kind.findData(SCRIPT))
+    panel.script.setCurrentText("figure8")
+    panel.connect_button.click()
+    assert isinstance(controller.source, ScriptedSource)
+    controller.set_engaged(True)  # the window's engage: a new device never moves the arm by itself
+    qtbot.waitUntil(lambda: controller.latest.get().engaged, timeout=5000)  # the script presses engage
+    panel.disconnect_button.click()
+    assert controller.source is controller.virtual
+
+
+def test_output_rows_connect_and_disconnect_the_devices(panel, controller, qtbot):
+    qtbot.waitUntil(lambda: "connected" in panel.robot_row.state.text())
+    panel.robot_row.disconnect_button.click()
+    assert controller.robot_output.status().state == "disconnected"
+    sent = controller.robot_output.status().sent
+    qtbot.wait(100)
+    assert controller.robot_output.status().sent == sent  # nothing delivered while disconnected
+    assert panel.robot_row.state.text().startswith("simulated robot: disconnected")
+    panel.robot_row.connect_button.click()
+    qtbot.waitUntil(lambda: controller.robot_output.status().sent > sent)
+    panel.gripper_row.disconnect_button.click()
+    assert controller.gripper_output.status().state == "disconnected"
+    panel.gripper_row.connect_button.click()
+    assert controller.gripper_output.status().state == "connected"
+
+
+def test_outputs_cannot_be_reconnected_around_a_latched_estop(panel, controller, qtbot):
+    panel.robot_row.disconnect_button.click()
+    controller.trip_estop()
+    panel.poll()
+    assert not panel.robot_row.connect_button.isEnabled()
+    panel.robot_row.connect()  # even called directly
+    assert controller.robot_output.status().state == "disconnected"
