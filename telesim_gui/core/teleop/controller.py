@@ -56,6 +56,7 @@ class PipelineStatus:
 class LimitsResult:
     applied: bool
     message: str
+    running: object = None  # the RobotProfile the pipeline runs after judging (to revert to)
 
 
 class TeleopController:
@@ -136,7 +137,8 @@ class TeleopController:
             why = pl.apply_limits(command.profile)
             if why is None:
                 self.loaded = replace(self.loaded, profile=command.profile)
-            self.limits_applied.emit(LimitsResult(why is None, why or "limits applied to the running pipeline"))
+            self.limits_applied.emit(LimitsResult(why is None, why or "limits applied to the running pipeline",
+                                                  pl.profile))
         elif isinstance(command, CalibrateOrigin):
             pl.clutch.release("origin re-centred: engage again")
             self.virtual.set_pose(*pl.kin.tcp_pose(pl.q))

@@ -21,8 +21,8 @@ def follow_pipeline_verdicts(controller: TeleopController, owner: QObject) -> Gu
 
     def judge(result: LimitsResult) -> None:
         if not result.applied:
-            # Read on the GUI thread after the refusal: the newest profile the pipeline accepted.
+            # The profile the pipeline runs, as it judged: later edits may already be queued.
             why = result.message.removeprefix(REFUSAL_PREFIX)
-            controller.limits.revert_to(controller.loaded.profile, why)
+            controller.limits.revert_to(result.running or controller.loaded.profile, why)
 
     return GuiBridge(controller.limits_applied, judge, owner)
