@@ -18,11 +18,23 @@ from PySide6.QtWidgets import QVBoxLayout, QWidget
 
 from telesim_gui.core.teleop.telemetry import Telemetry
 
-REFRESH_MS = 200  # 5 Hz
+REFRESH_MS = 500  # 2 Hz: the GUI thread shares the interpreter with the 500 Hz pipeline
 MAX_POINTS = 600  # per trace: about one per horizontal pixel of a dock; painting costs per point
 PLOTS = (("latency_ms", "Latency", "ms", "#1f77b4", None),
          ("tracking_mm", "Tracking error", "mm", "#d62728", None),
          ("gripper_load_pct", "Gripper load", "%", "#2ca02c", (0.0, 100.0)))
+
+
+def nice_ceiling(value: float) -> float:
+    """The next 1, 2 or 5 × 10ⁿ at or above value: the y axis only changes in steps, so its
+    ticks (pure-Python work in pyqtgraph) are not recomputed on every refresh."""
+    if not np.isfinite(value) or value <= 0:
+        return 1.0
+    exponent = math.floor(math.log10(value))
+    for step in (1.0, 2.0, 5.0, 10.0):
+        if step * 10**exponent >= value:
+            return step * 10**exponent
+    return 10.0 ** (exponent + 1)
 
 
 def bucket_size(telemetry: Telemetry, max_points: int = MAX_POINTS) -> int:
@@ -54,6 +66,8 @@ class PlotsPanel(QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         self.plots: dict[str, pg.PlotWidget] = {}
         self.curves: dict[str, pg.PlotCurveItem] = {}
+        self._fixed = {trace: y_range is not None for trace, *_rest, y_range in PLOTS}
+        self._y_top = {trace: (y_range or (0.0, 1.0))[1] for trace, *_rest, y_range in PLOTS}
         first = None
         for trace, title, unit, colour, y_range in PLOTS:
             plot = pg.PlotWidget()
@@ -65,8 +79,8 @@ class PlotsPanel(QWidget):
             plot.setXRange(-telemetry.window_s, 0.0, padding=0)
             plot.setMouseEnabled(x=False, y=True)
             plot.hideButtons()
-            if y_range is not None:
-                plot.setYRange(*y_range, padding=0.02)
+            plot.enableAutoRange(axis="y", enable=False)
+            plot.setYRange(*(y_range or (0.0, 1.0)), padding=0.02)
             if first is None:
                 first = plot
             else:
@@ -105,4 +119,10 @@ class PlotsPanel(QWidget):
         for trace, curve in self.curves.items():
             # "finite": tracking error is NaN while released, drawn as a gap and not a line to 0.
             curve.setData(x, values[trace], connect="finite")
+            if not self._fixed[trace]:
+                finite = values[trace][np.isfinite(values[trace])]
+                top = nice_ceiling(float(finite.max())) if finite.size else 1.0
+                if top != self._y_top[trace]:
+                    self._y_top[trace] = top
+                    self.plots[trace].setYRange(0.0, top, padding=0.02)
         self.refresh_ms = (time.perf_counter() - began) * 1000
