@@ -16,7 +16,6 @@ import numpy as np
 from PySide6.QtCore import QElapsedTimer, QTimer
 from PySide6.QtWidgets import QApplication
 
-from telesim_gui.core.devices.sources import open_source
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui.main_window import RENDER_SIZE, MainWindow
 
@@ -83,8 +82,9 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         if window.renderer.error:
             raise RuntimeError(window.renderer.error)
         controller = window.controller
-        home = controller.pipeline.kin.tcp_pose(controller.pipeline.kin.home)
-        controller.set_source(open_source(f"script:{script}", controller.loaded.profile, home))
+        if not controller.wait_ready(READY_TIMEOUT_S):
+            raise RuntimeError(controller.error or "the pipeline's process did not start")
+        controller.use_source(f"script:{script}")
         window.engage_action.trigger()  # as the experimenter would; the script presses its own button too
         _spin(app, 1.5)  # let the arm get going
 
@@ -102,8 +102,7 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         timer.setInterval(PROBE_MS)
         timer.timeout.connect(probe)
         say(f"measuring for {seconds:.0f} s")
-        painted0, cycles0 = window.twin_view.painted_frames, controller.runner.cycles
-        cycle_index0 = len(controller.runner.cycle_s)
+        painted0, cycles0 = window.twin_view.painted_frames, controller.status().cycles
         rendered0 = window.renderer.stats()["frames"]
         t0 = time.monotonic()
         timer.start()
@@ -111,13 +110,14 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         end = t0 + seconds
         while time.monotonic() < end:
             _spin(app, min(1.0, end - time.monotonic()))
-            rss_peak = max(rss_peak, _rss_mb() + _rss_mb(window.renderer.pid))
+            pipeline_rss = _rss_mb(controller.pid) if controller.pid else 0.0
+            rss_peak = max(rss_peak, _rss_mb() + _rss_mb(window.renderer.pid) + pipeline_rss)
         timer.stop()
         elapsed = time.monotonic() - t0
         painted = window.twin_view.painted_frames - painted0
-        cycles = controller.runner.cycles - cycles0
-        recent = list(controller.runner.cycle_s)[cycle_index0 - len(controller.runner.cycle_s):] \
-            if cycle_index0 < len(controller.runner.cycle_s) else list(controller.runner.cycle_s)
+        status = controller.status()
+        cycles = status.cycles - cycles0
+        recent = controller.cycle_times(last=cycles)  # the cycles of this run, from the process
         stall = np.maximum(np.array(gaps[1:]) - PROBE_MS, 0.0) if len(gaps) > 1 else np.array([0.0])
         render_stats = window.renderer.stats()
         result = {
@@ -131,8 +131,9 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             "stall_ms": {"p99": float(np.percentile(stall, 99)), "max": float(stall.max())},
             "pipeline": {"rate_hz": cycles / elapsed,
                          "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
-                         "overruns": controller.runner.overruns},
-            "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid)},
+                         "overruns": status.overruns},
+            "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid),
+                       "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
         }
         say("TinyRenderer on the same scene")
         view = None
@@ -158,7 +159,8 @@ def format_bench_gui(r: dict) -> str:
         f"  event-loop stall p99 {r['stall_ms']['p99']:.1f} ms, max {r['stall_ms']['max']:.1f} ms",
         f"  pipeline {r['pipeline']['rate_hz']:.0f} Hz, cycle p99 {r['pipeline']['cycle_p99_ms']:.2f} ms, "
         f"{r['pipeline']['overruns']} overruns",
-        f"  memory peak {r['rss_mb']['peak']:.0f} MB (app {r['rss_mb']['app']:.0f} + renderer {r['rss_mb']['renderer']:.0f})",
+        f"  memory peak {r['rss_mb']['peak']:.0f} MB (window {r['rss_mb']['app']:.0f} + renderer "
+        f"{r['rss_mb']['renderer']:.0f} + pipeline {r['rss_mb']['pipeline']:.0f})",
         f"  TinyRenderer, same scene: {r['tiny'].get('fps', float('nan')):.1f} fps → "
         f"{r['speedup_vs_tiny']:.1f}× with {r['renderer']}",
     ])

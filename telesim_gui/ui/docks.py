@@ -24,9 +24,23 @@ class Docks:
             dock.setWidget(QLabel("—"))
             window.addDockWidget(area, dock)
             self.docks[key] = dock
+        # The twin view stays the largest thing in the window: two columns of tabbed panels and
+        # a short strip of plots (an experimenter rearranges; the layout is remembered).
         window.tabifyDockWidget(self.docks["safety"], self.docks["gripper"])
+        window.tabifyDockWidget(self.docks["connection"], self.docks["pipeline"])
         self.docks["safety"].raise_()
+        self.docks["connection"].raise_()
+        window.resizeDocks([self.docks["connection"], self.docks["safety"]], [300, 340], Qt.Orientation.Horizontal)
+        window.resizeDocks([self.docks["plots"]], [200], Qt.Orientation.Vertical)
         self.panels: dict[str, object] = {}
+
+    def add_second_view(self, view) -> None:
+        dock = QDockWidget("Second view", self.window)
+        dock.setObjectName("dock-second")
+        dock.setWidget(view)
+        self.window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
+        dock.setVisible(False)
+        self.docks["second"] = dock
 
     def attach(self, controller) -> None:
         self.detach()

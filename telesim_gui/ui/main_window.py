@@ -1,8 +1,9 @@
 """The experimenter's main window: the twin, the controls (engage, E-stop, home, …), the docks.
 
-The window owns no teleoperation state: the TeleopController (core) does. The window posts
-commands to it, trips its E-stop, and mirrors what it publishes (the latest command, the
-status) into the twin view and the status bar on timers.
+The window owns no teleoperation state: the pipeline's own process does (TeleopClient is the
+handle on it; in the window's process the pipeline would share one interpreter lock with Qt).
+The window posts commands, trips the E-stop, and mirrors what the process publishes (the latest
+command, the status) into the twin view and the status bar on timers.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import base64
 from dataclasses import replace
 
+import numpy as np
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QComboBox, QLabel, QMainWindow, QStackedWidget, QToolBar
@@ -17,8 +19,8 @@ from PySide6.QtWidgets import QComboBox, QLabel, QMainWindow, QStackedWidget, QT
 from telesim_gui.core.app_settings import AppSettings
 from telesim_gui.core.config.problems import ProfileInvalid
 from telesim_gui.core.config.registry import DEFAULT_PROFILE, list_profiles, load_profile
+from telesim_gui.core.teleop.client import TeleopClient
 from telesim_gui.core.teleop.commands import CalibrateOrigin, GoHome
-from telesim_gui.core.teleop.controller import TeleopController
 from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
@@ -29,6 +31,7 @@ from telesim_gui.ui.twin_view import TwinView
 from telesim_gui.ui.virtual_keys import HELP, handle_key
 
 RENDER_SIZE = (640, 480)
+SECOND_SIZE = (320, 240)  # the second view: the study's bird's-eye view, smaller, every other frame
 RENDER_MAX_FPS = 60
 FEED_MS = 16  # how often the twin view's state follows the pipeline (the renderer caps its rate)
 
@@ -43,7 +46,7 @@ class MainWindow(QMainWindow):
         self.remember = remember
         self.settings, settings_problem = AppSettings.load() if remember else (AppSettings(), None)
         self.session: TwinSession | None = None
-        self.controller: TeleopController | None = None
+        self.controller: TeleopClient | None = None
         self.renderer: RendererProcess | None = None
         self.problems: list[str] = []
         self._last_fed = None
@@ -64,8 +67,12 @@ class MainWindow(QMainWindow):
         self._status_timer.setInterval(250)
         self._status_timer.timeout.connect(self._refresh_status)
         self._status_timer.start()
-        if hasattr(self.twin_view, "target_dragged"):
-            self.twin_view.target_dragged.connect(self._drag_target)
+        self.twin_view.target_drag_started.connect(self._drag_started)
+        self.twin_view.target_dragged.connect(self._drag_target)
+        self._drag_from = None
+        self.second_view = TwinView()
+        self.second_view.setObjectName("second-view")
+        self.docks.add_second_view(self.second_view)
         self._restore_layout()
         self.open_profile(robot or self.settings.last_profile or DEFAULT_PROFILE)
         if settings_problem:
@@ -125,6 +132,9 @@ class MainWindow(QMainWindow):
         self.limits_action = self._action("Safety limits…", "Ctrl+L", self.edit_limits,
                                           tip="Edit and save the robot's safety limits")
         bar.addAction(self.limits_action)
+        self.second_view_action = self._action("Second view", "V", self.toggle_second_view, checkable=True,
+                                               tip="Show the bird's-eye view beside the main one")
+        bar.addAction(self.second_view_action)
 
     def _build_status_bar(self) -> None:
         self.robot_label = QLabel()
@@ -155,7 +165,7 @@ class MainWindow(QMainWindow):
             self.unsetCursor()
         self.problems = []
         self.session = TwinSession(loaded)
-        self.controller = TeleopController(loaded)
+        self.controller = TeleopClient(loaded)
         self.controller.start()
         self.settings.last_profile = loaded.label
         index = self.profile_box.findData(loaded.label)
@@ -171,11 +181,14 @@ class MainWindow(QMainWindow):
                                         max_fps=RENDER_MAX_FPS, on_change_only=True)
         self.renderer.start()
         self.session.state_changed.connect(self.renderer.set_state)
+        self.controller.limits.changed.connect(self._show_limits)
         self.twin_view.set_message("starting the renderer…")
         self.twin_view.attach(self.renderer)
         self.stack.setCurrentWidget(self.twin_view)
         self.set_view(self.view_box.currentText())
         self.docks.attach(self.controller)
+        if self.second_view_action.isChecked():
+            self.toggle_second_view(True)
         self.engage_action.setChecked(False)
         self.estop_button.show_latched(False)
         self._last_fed = None
@@ -203,6 +216,7 @@ class MainWindow(QMainWindow):
         self._feed_timer.stop()
         self.docks.detach()
         self.twin_view.detach()
+        self.second_view.detach()
         if self.controller is not None:
             self.controller.stop()
             self.controller = None
@@ -217,11 +231,19 @@ class MainWindow(QMainWindow):
     def _feed_twin(self) -> None:
         if self.controller is None or self.session is None:
             return
+        self.controller.poll()
         cmd = self.controller.latest.get()
         if cmd is None or cmd is self._last_fed:
             return
         self._last_fed = cmd
         self.session.show_command(cmd.q, cmd.gripper.position)
+        if self.renderer is not None:
+            c = self.controller
+            real = None
+            if not c.robot_output.simulated and (joints := c.robot_output.reported_joints()) is not None:
+                real = dict(zip(c.loaded.profile.arm.joint_names, map(float, joints), strict=True))
+            self.renderer.set_markers(target_pose=c.target, tcp_pose=self.session.tcp_pose(),
+                                      real_joints=real)
 
     # --- actions ------------------------------------------------------------------------------
     def set_view(self, name: str) -> None:
@@ -278,6 +300,11 @@ class MainWindow(QMainWindow):
         self.controller.post(GoHome())
         self.statusBar().showMessage("Driving home", 2000)
 
+    def _show_limits(self, profile) -> None:
+        """Planes and workspace edited live appear in the twin view at once."""
+        if self.renderer is not None:
+            self.renderer.set_overlays(list(profile.safety.planes), profile.safety.workspace)
+
     def edit_limits(self) -> None:
         """The limits dialog edits the running profile; a save applies to the pipeline at once."""
         if self.controller is None:
@@ -296,13 +323,33 @@ class MainWindow(QMainWindow):
         self.limits_dialog = LimitsDialog(loaded, on_applied=applied, parent=self)
         self.limits_dialog.open()
 
-    def _drag_target(self, *point) -> None:
-        """Ctrl+drag in the twin view: the virtual hand follows the dragged point."""
-        if self.controller is None or not point:
+    def _drag_started(self, point) -> None:
+        """Ctrl+drag grabs the hand: it then moves by as much as the pointer does, on the plane
+        at the target's height (relative, so grabbing never makes the hand jump)."""
+        if self.controller is None:
             return
-        where = point[0] if len(point) == 1 else point
-        if hasattr(where, "__len__") and len(where) == 3:
-            self.controller.virtual.move_to(where)
+        target, hand = self.controller.target, self.controller.virtual.pose()
+        if target is not None:
+            self.twin_view.set_drag_height(float(target[0][2]))
+        self._drag_from = None if hand is None else (np.asarray(point, float), np.asarray(hand[0], float))
+
+    def _drag_target(self, point) -> None:
+        if self.controller is None or self._drag_from is None:
+            return
+        start, hand = self._drag_from
+        self.controller.virtual.move_to(hand + (np.asarray(point, float) - start))
+
+    def toggle_second_view(self, on: bool) -> None:
+        if self.renderer is None or self.session is None:
+            return
+        if on:
+            aspect = SECOND_SIZE[0] / SECOND_SIZE[1]
+            self.renderer.enable_second_view(*SECOND_SIZE, camera.preset(self.session.profile, "birds-eye", aspect))
+            self.second_view.attach(self.renderer, "second")
+        else:
+            self.second_view.detach()
+            self.renderer.disable_second_view()
+        self.docks.docks["second"].setVisible(on)
 
     def keyPressEvent(self, event) -> None:
         if self.controller is not None and handle_key(self.controller.virtual, event.key()):
@@ -321,7 +368,7 @@ class MainWindow(QMainWindow):
             else:
                 state = "holding" + (f" ({st.hold_reason})" if st.hold_reason else "")
             self.state_label.setText(state)
-            if self.engage_action.isChecked() and not self.controller.pipeline.operator_enabled:
+            if self.engage_action.isChecked() and st.running and not self.controller.operator_enabled:
                 self.engage_action.setChecked(False)  # the gate closed elsewhere (a new source)
             self.pipeline_label.setText(f"Pipeline {st.rate_hz:.0f} Hz, p99 {st.latency_p99_ms:.1f} ms"
                                         if st.error is None else f"Pipeline stopped: {st.error}")

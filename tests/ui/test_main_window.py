@@ -36,7 +36,7 @@ def window(qtbot):
 
 def test_window_draws_the_twin_and_names_the_renderer(window, qtbot):
     qtbot.waitUntil(lambda: window.twin_view.painted_frames > 0 and window.renderer.wait_ready(0), timeout=90_000)
-    assert window.renderer.renderer in ("egl", "tiny")
+    assert window.renderer.renderer in ("gl", "egl", "tiny")
     qtbot.waitUntil(lambda: "Renderer:" in window.renderer_label.text() and "starting" not in window.renderer_label.text(),
                     timeout=10_000)
     assert window.renderer.renderer_detail in window.renderer_label.text()

@@ -77,7 +77,8 @@ def test_real_window_under_xvfb_shows_the_twin(xvfb, tmp_path):
     red = (r > 140) & (g < 70) & (b < 70)
     green = (g > 100) & (r < 80) & (b < 80)
     blue = (b > 130) & (r < 80) & (g < 110)
-    assert wood.mean() > 0.05, f"table covers only {wood.mean():.1%} of the window"
+    # The twin view shares the window with the docks: the table is a few per cent of it.
+    assert wood.mean() > 0.015, f"table covers only {wood.mean():.1%} of the window"
     for name, mask in (("red", red), ("green", green), ("blue", blue)):
         assert mask.sum() > 30, f"no {name} cube in the screenshot"
     # Closing the window took the renderer process with it.

@@ -26,6 +26,8 @@ class OutputStatus:
 
 
 class RobotOutput(abc.ABC):
+    simulated = False
+
     def __init__(self, name: str):
         self.name = name
         self._rate = RateMeter()
@@ -88,6 +90,8 @@ class RobotOutput(abc.ABC):
 class SimRobotOutput(RobotOutput):
     """A stand-in for a robot controller (none can run here): it follows each command with a
     first-order lag, as a servo loop would, and reports where it is."""
+
+    simulated = True  # the window shows no "real robot" ghost for it
 
     def __init__(self, n_joints: int, start, time_constant_s: float = 0.03):
         super().__init__("simulated robot")

@@ -95,6 +95,7 @@ class MotionPipeline:
         # take control away from a participant whatever the device says.
         self.operator_enabled = True
         self.homing = False  # driving to home through the safety filter (while disengaged)
+        self.target: tuple[np.ndarray, np.ndarray] | None = None  # the TCP target while engaged
         self.counters = PipelineCounters()
         self.times = StageTimes()
         self._last_sample: PoseSample | None = None
@@ -236,6 +237,8 @@ class MotionPipeline:
             reason = "E-stop"
         elif not self.clutch.engaged:
             reason = self.clutch.released_by or "not engaged"
+        if reason:
+            self.target = None
         if reason and self.homing and not self.estopped:
             self._q_ik = None
             q_new, v_new, blocked = self.safety.step(self.q, self.v, self.kin.home, self.gripper.last.position)
@@ -250,6 +253,7 @@ class MotionPipeline:
             t2 = t1
         else:
             target_p, target_q = self.clutch.target(self._hand_now(now), self.hand[1])
+            self.target = (target_p, target_q)  # read by the window for the ghost (one rebinding)
             # IK continues from its own last solution, not from the command: seeded from the
             # command, the target would inherit the arm's motion, and the feed-forward of the
             # target's velocity would feed the arm its own speed (a runaway, seen on Baxter).

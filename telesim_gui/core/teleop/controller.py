@@ -16,6 +16,7 @@ from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.devices.gripper_output import GripperOutput, SimGripper
 from telesim_gui.core.devices.pose_source import LatestValue, PoseSource
 from telesim_gui.core.devices.robot_output import RobotOutput, SimRobotOutput
+from telesim_gui.core.devices.sources import open_source
 from telesim_gui.core.devices.virtual_controller import VirtualController
 from telesim_gui.core.events import Emitter
 from telesim_gui.core.motion.command import JointCommand
@@ -50,6 +51,7 @@ class PipelineStatus:
     watchdog_trips: int = 0
     overruns: int = 0
     error: str | None = None
+    cycles: int = 0
 
 
 @dataclass(frozen=True)
@@ -65,7 +67,7 @@ class TeleopController:
         self.pipeline = MotionPipeline(loaded, settings)
         # With a window, nothing moves until the experimenter engages there, whatever the device.
         self.pipeline.operator_enabled = False
-        home_p, home_q = self.pipeline.kin.tcp_pose(self.pipeline.kin.home)
+        home_p, home_q = self.home_tcp = self.pipeline.kin.tcp_pose(self.pipeline.kin.home)
         self.virtual = VirtualController(home_p, home_q)
         self.source: PoseSource = self.virtual
         self.robot_output: RobotOutput = SimRobotOutput(loaded.profile.dof, self.pipeline.kin.home)
@@ -120,6 +122,51 @@ class TeleopController:
         self.post(SetEngaged(False))  # the experimenter engages the new device deliberately
         if old is not self.virtual:
             old.close()
+
+    def use_source(self, spec: str) -> None:
+        """Drive from `spec`: "virtual", "udp://HOST:PORT?id=ID" or "script:NAME".
+
+        ValueError with a message for people if it cannot be opened; the virtual controller
+        drives meanwhile (the pipeline always has a source).
+        """
+        if spec == "virtual":
+            if self.source is not self.virtual:
+                self.set_source(self.virtual)
+            return
+        source = open_source(spec, self.loaded.profile, self.home_tcp)  # ValueError: not a source
+        if self.source is not self.virtual:
+            # Let the old device go first: reopening the same port must not find it held by us.
+            self.set_source(self.virtual)
+        try:
+            self.set_source(source)
+        except Exception as exc:  # a device that cannot open (port in use, no such device)
+            source.close()
+            raise ValueError(source.status().last_error or str(exc)) from exc
+
+    # --- what the window reads (the same names on TeleopClient) ---------------------------------
+    @property
+    def source_is_virtual(self) -> bool:
+        return self.source is self.virtual
+
+    @property
+    def source_name(self) -> str:
+        return self.source.name
+
+    def source_status(self):
+        return self.source.status()
+
+    @property
+    def target(self):
+        return self.pipeline.target
+
+    @property
+    def operator_enabled(self) -> bool:
+        return self.pipeline.operator_enabled
+
+    def cycle_times(self, last: int | None = None) -> list[float]:
+        """Seconds inside step() per cycle, the newest `last` (all kept if None)."""
+        times = list(self.runner.cycle_s)
+        return times if last is None else times[-last:]
 
     # --- on the pipeline's thread ------------------------------------------------------------
     def _handle(self, command) -> None:
@@ -177,4 +224,4 @@ class TeleopController:
             engaged=bool(last and last.engaged), estopped=self.estop.latched, homing=pl.homing,
             hold_reason=last.hold_reason if last else "", holds=pl.counters.holds,
             rejected=dict(pl.counters.rejected), watchdog=watchdog, watchdog_trips=pl.counters.watchdog_trips,
-            overruns=runner.overruns, error=runner.error)
+            overruns=runner.overruns, error=runner.error, cycles=runner.cycles)

@@ -22,6 +22,7 @@ class Telemetry:
         self._values = {name: np.full(self.capacity, np.nan) for name in TRACES}
         self._next = 0
         self._count = 0
+        self.total = 0  # samples ever recorded: where since() resumes
         self._lock = threading.Lock()
 
     def record(self, t: float, latency_ms: float, tracking_mm: float, gripper_load_pct: float) -> None:
@@ -32,6 +33,19 @@ class Telemetry:
         self._values["gripper_load_pct"][i] = gripper_load_pct
         self._next = (i + 1) % self.capacity
         self._count = min(self._count + 1, self.capacity)
+        self.total += 1
+
+    def since(self, seen: int) -> tuple[int, np.ndarray, dict[str, np.ndarray]]:
+        """(total, times, {trace: values}) of the samples recorded after the first `seen`."""
+        total, i = self.total, self._next
+        n = min(total - seen, self._count)
+        order = np.r_[i - n:i] % self.capacity if n > 0 else np.array([], dtype=int)
+        return total, self._t[order], {k: v[order] for k, v in self._values.items()}
+
+    def extend(self, t: np.ndarray, values: dict[str, np.ndarray]) -> None:
+        """Append samples recorded elsewhere (the pipeline's process), oldest first."""
+        for k in range(len(t)):
+            self.record(float(t[k]), *(float(values[name][k]) for name in TRACES))
 
     def traces(self, every: int = 1) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """(times, {trace: values}) oldest first, the last window_s seconds, every n-th point."""

@@ -5,8 +5,11 @@ The control side owns this copy; the renderer process mirrors `state_changed` in
 
 from __future__ import annotations
 
+import numpy as np
+
 from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.events import Emitter
+from telesim_gui.core.twin.transforms import quat_from_rpy, quat_multiply, quat_to_matrix
 from telesim_gui.core.twin.world import TwinState, TwinWorld
 
 
@@ -32,6 +35,13 @@ class TwinSession:
         self.world.set_arm(q)
         self.world.set_gripper(gripper_position)
         self.state_changed.emit(self.world.state())
+
+    def tcp_pose(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Where the twin's TCP is now (the marker in the view)."""
+        arm = self.profile.arm
+        p, q = self.world.link_pose(arm.tcp_link)
+        position = p + quat_to_matrix(q) @ np.array(arm.tcp_offset.xyz)
+        return tuple(position), tuple(quat_multiply(q, quat_from_rpy(arm.tcp_offset.rpy)))
 
     def go_home(self) -> None:
         self.world.set_arm(self.profile.arm.home)

@@ -127,33 +127,24 @@ class ConnectionPanel(QWidget):
         c = self.controller
         self.message.clear()
         try:
-            source = chosen_source(c, self.kind.currentData(), host=self.host.text(), port=self.port.text(),
-                                   device_id=self.device_id.text(), script=self.script.currentText())
-        except ValueError as exc:
+            spec = chosen_source(self.kind.currentData(), host=self.host.text(), port=self.port.text(),
+                                 device_id=self.device_id.text(), script=self.script.currentText())
+        except ValueError as exc:  # what was typed is not a source: say what to fix
             self.show_problem(str(exc))
             return False
-        if source is c.source:
-            return True
-        if c.source is not c.virtual:
-            # Let the old device go first: reconnecting to the same port must not find it
-            # still held by ourselves. The clutch lets go on any swap, so this costs nothing.
-            c.set_source(c.virtual)
         try:
-            c.set_source(source)
-        except Exception as exc:  # a device that cannot open (port in use, no such device)
-            source.close()
-            why = source.status().last_error or str(exc)
-            self.show_problem(f"{why}. The virtual controller drives the arm meanwhile.")
+            c.use_source(spec)
+        except ValueError as exc:  # a device that cannot open (port in use, no such device)
+            self.show_problem(f"{str(exc).rstrip('.')}. The virtual controller drives the arm meanwhile.")
             return False
         finally:
             self.poll()
         return True
 
     def disconnect_source(self) -> None:
-        c = self.controller
         self.message.clear()
-        if c.source is not c.virtual:
-            c.set_source(c.virtual)  # the default, never off: the pipeline always has a source
+        if not self.controller.source_is_virtual:
+            self.controller.use_source("virtual")  # the default, never off: there is always a source
         self.poll()
 
     def show_problem(self, message: str) -> None:
@@ -162,8 +153,7 @@ class ConnectionPanel(QWidget):
     # --- showing -----------------------------------------------------------------------------
     def poll(self) -> None:
         c = self.controller
-        source = c.source
-        self.source_state.setText(f"{source.name}: {describe_status(source.status())}")
-        self.disconnect_button.setEnabled(source is not c.virtual)
+        self.source_state.setText(f"{c.source_name}: {describe_status(c.source_status())}")
+        self.disconnect_button.setEnabled(not c.source_is_virtual)
         self.robot_row.poll()
         self.gripper_row.poll()

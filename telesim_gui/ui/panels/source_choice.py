@@ -1,34 +1,34 @@
-"""From what the experimenter typed in the connection panel to a pose source, or a ValueError
-whose message says, in their words, what to fix."""
+"""From what the experimenter typed in the connection panel to a pose source spec, or a
+ValueError whose message says, in their words, what to fix. The controller opens the spec (in
+the pipeline's process, when the window runs one)."""
 
 from __future__ import annotations
 
-from telesim_gui.core.devices.pose_source import PoseSource
-from telesim_gui.core.devices.sources import open_source
-from telesim_gui.core.devices.udp_source import UdpPoseSource
-from telesim_gui.core.teleop.controller import TeleopController
+from urllib.parse import quote
+
+from telesim_gui.core.motion.scripts import SCRIPTS
 
 VIRTUAL, UDP, SCRIPT = "virtual", "udp", "script"
 
 
-def udp_source(host: str, port: str, device_id: str = "") -> UdpPoseSource:
+def udp_spec(host: str, port: str, device_id: str = "") -> str:
     host, port = host.strip(), port.strip()
     if not host:
         raise ValueError("Enter the host to listen on, e.g. 127.0.0.1.")
-    if not port.isdigit():
+    if not port.isdigit() or not 0 <= int(port) <= 65535:
         raise ValueError(f"The port must be a whole number 0–65535, not {port!r}.")
-    # The source checks the range and refuses non-loopback hosts; its messages say why.
-    return UdpPoseSource(host, int(port), device_id.strip() or None)
+    # The source itself refuses non-loopback hosts and ports in use; its messages say why.
+    spec = f"udp://{host}:{int(port)}"
+    return spec + (f"?id={quote(device_id.strip())}" if device_id.strip() else "")
 
 
-def chosen_source(controller: TeleopController, kind: str, *, host: str = "", port: str = "",
-                  device_id: str = "", script: str = "") -> PoseSource:
+def chosen_source(kind: str, *, host: str = "", port: str = "", device_id: str = "", script: str = "") -> str:
     if kind == VIRTUAL:
-        return controller.virtual
+        return "virtual"
     if kind == UDP:
-        return udp_source(host, port, device_id)
+        return udp_spec(host, port, device_id)
     if kind == SCRIPT:
-        kin = controller.pipeline.kin
-        # Played around the TCP at home, as the command-line `--source script:NAME` does.
-        return open_source(f"script:{script}", controller.loaded.profile, kin.tcp_pose(kin.home))
+        if script not in SCRIPTS:
+            raise ValueError(f"Choose one of the built-in scripts ({', '.join(SCRIPTS)}).")
+        return f"script:{script}"  # played around the TCP at home, as `run --source script:NAME`
     raise ValueError(f"unknown kind of pose source {kind!r}")

@@ -1,0 +1,49 @@
+"""What the pipeline's process tells the window, 60 times a second, in one picklable message."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesim_gui.core.devices.gripper_output import GripperStatus
+from telesim_gui.core.devices.pose_source import SourceStatus
+from telesim_gui.core.devices.robot_output import OutputStatus
+from telesim_gui.core.motion.command import JointCommand
+from telesim_gui.core.teleop.controller import PipelineStatus, TeleopController
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    command: JointCommand | None
+    status: PipelineStatus
+    target: tuple | None
+    operator_enabled: bool
+    estopped: bool
+    source_name: str
+    source_status: SourceStatus
+    source_is_virtual: bool
+    virtual_pose: tuple[np.ndarray, np.ndarray]
+    virtual_grip: float
+    virtual_engage: bool
+    robot_name: str
+    robot_status: OutputStatus
+    robot_simulated: bool
+    robot_joints: np.ndarray | None
+    gripper_name: str
+    gripper_status: GripperStatus
+    telemetry_total: int
+    telemetry_t: np.ndarray
+    telemetry: dict[str, np.ndarray]
+
+
+def take(c: TeleopController, telemetry_seen: int) -> Snapshot:
+    total, t, values = c.telemetry.since(telemetry_seen)
+    return Snapshot(
+        command=c.latest.get(), status=c.status(), target=c.target, operator_enabled=c.operator_enabled,
+        estopped=c.estop.latched, source_name=c.source_name, source_status=c.source_status(),
+        source_is_virtual=c.source_is_virtual, virtual_pose=c.virtual.pose(), virtual_grip=c.virtual.grip,
+        virtual_engage=c.virtual.engage, robot_name=c.robot_output.name, robot_status=c.robot_output.status(),
+        robot_simulated=c.robot_output.simulated, robot_joints=c.robot_output.reported_joints(),
+        gripper_name=c.gripper_output.name, gripper_status=c.gripper_output.status(),
+        telemetry_total=total, telemetry_t=t, telemetry=values)
