@@ -20,8 +20,8 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="telesim-gui", description="Teleoperate a robot arm through its digital twin.")
     parser.add_argument("--version", action="version", version=f"telesim-gui {__version__}")
     parser.add_argument("--robot", default=None, help="profile name (ur3_t42, baxter, baxter:left) or YAML file")
-    parser.add_argument("--renderer", choices=("auto", "egl", "tiny"), default="auto",
-                        help="twin renderer: EGL plugin when it loads (auto), or force one")
+    parser.add_argument("--renderer", choices=("auto", "gl", "egl", "tiny"), default="auto",
+                        help="twin renderer: OpenGL, else the EGL plugin, else TinyRenderer (auto), or force one")
     parser.add_argument("--screenshot", type=Path, metavar="PNG",
                         help="open the window, save a screenshot once the twin is drawn, and exit")
     parser.add_argument("--quit-after", type=float, metavar="S", help="close the window after S seconds")

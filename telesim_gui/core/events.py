@@ -21,6 +21,9 @@ class Emitter(Generic[T]):
     def disconnect(self, listener: Callable[[T], None]) -> None:
         self._listeners.remove(listener)
 
+    def is_connected(self, listener: Callable[[T], None]) -> bool:
+        return listener in self._listeners
+
     def emit(self, value: T) -> None:
         for listener in list(self._listeners):
             listener(value)

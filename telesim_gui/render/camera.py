@@ -3,12 +3,14 @@
 A view is an orbit around a target point (PyBullet's yaw/pitch convention: yaw 0 looks along
 +y, yaw 90 along -x; pitch -90 looks straight down). Presets are framed from the profile's own
 table, workspace box and robot base, so a new robot gets sensible views without extra settings.
+The mouse moves a view with orbit / pan / zoom, and picks world points with pixel_to_ray and
+ray_plane; all are pure functions of a view, so the twin view and the tests share them.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -18,6 +20,8 @@ from telesim_gui.core.twin.bullet import p
 PRESETS = ("perspective", "birds-eye", "front", "side")
 DEFAULT_PRESET = "perspective"
 _MARGIN = 1.08  # a little air around the framed box
+MIN_DISTANCE = 0.05  # m: closer, and the near plane would cut the gripper in half
+MAX_DISTANCE = 15.0  # m: further, and a whole lab is a few pixels wide
 
 
 @dataclass(frozen=True)
@@ -116,3 +120,64 @@ def preset(profile: RobotProfile, name: str = DEFAULT_PRESET, aspect: float = 4 
 
 def presets(profile: RobotProfile, aspect: float = 4 / 3) -> dict[str, CameraView]:
     return {name: preset(profile, name, aspect) for name in PRESETS}
+
+
+# --- moving a view ------------------------------------------------------------------------------
+def orbit(view: CameraView, d_yaw: float, d_pitch: float) -> CameraView:
+    """Turn about the target by these angles (degrees); target and distance stay.
+
+    Pitch stops at straight down / straight up rather than flipping the picture over.
+    """
+    yaw = (view.yaw + d_yaw + 180.0) % 360.0 - 180.0
+    return replace(view, yaw=yaw, pitch=min(90.0, max(-90.0, view.pitch + d_pitch)))
+
+
+def pan(view: CameraView, dx_px: float, dy_px: float, image_height_px: float) -> CameraView:
+    """Slide the target in the view plane so the scene at the target's depth follows the mouse
+    (dx right, dy down, in pixels of an image this many pixels high)."""
+    right, up, _ = _axes(view.yaw, view.pitch)
+    metres_per_px = 2.0 * view.distance * math.tan(math.radians(view.fov) / 2) / image_height_px
+    target = np.asarray(view.target, float) + (-dx_px * right + dy_px * up) * metres_per_px
+    return replace(view, target=tuple(float(c) for c in target))
+
+
+def zoom(view: CameraView, factor: float, min_distance: float = MIN_DISTANCE,
+         max_distance: float = MAX_DISTANCE) -> CameraView:
+    """Move towards (factor < 1) or away from the target, within [min_distance, max_distance].
+
+    Near and far move with the camera, so zooming in does not cut into the scene and zooming
+    out does not lose the floor behind the target.
+    """
+    if factor <= 0:
+        raise ValueError(f"zoom factor must be positive, not {factor}")
+    distance = min(max_distance, max(min_distance, view.distance * factor))
+    near = max(0.005, view.near * distance / view.distance)
+    return replace(view, distance=distance, near=near, far=view.far + distance - view.distance)
+
+
+# --- picking --------------------------------------------------------------------------------
+def pixel_to_ray(view: CameraView, width: int, height: int, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, unit direction) of the ray through pixel (x, y) of a width x height image.
+
+    x, y are continuous image coordinates: (0, 0) the top-left corner, (width, height) the
+    bottom-right one, so (width / 2, height / 2) is the centre of the picture.
+    """
+    v = np.array(view.view_matrix()).reshape(4, 4, order="F")
+    pm = np.array(view.projection_matrix(width / height)).reshape(4, 4, order="F")
+    inverse = np.linalg.inv(pm @ v)
+    ndc_x, ndc_y = 2.0 * x / width - 1.0, 1.0 - 2.0 * y / height
+    near, far = (inverse @ np.array([ndc_x, ndc_y, z, 1.0]) for z in (-1.0, 1.0))
+    near, far = near[:3] / near[3], far[:3] / far[3]
+    direction = far - near
+    return near, direction / np.linalg.norm(direction)
+
+
+def ray_plane(origin, direction, point, normal) -> np.ndarray | None:
+    """Where the ray meets the plane, or None if it runs parallel to it or points away."""
+    origin, direction = np.asarray(origin, float), np.asarray(direction, float)
+    normal = np.asarray(normal, float)
+    facing = direction @ normal
+    if abs(facing) < 1e-9:
+        return None
+    t = (np.asarray(point, float) - origin) @ normal / facing
+    return origin + t * direction if t >= 0 else None

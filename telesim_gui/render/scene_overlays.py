@@ -16,7 +16,7 @@ import numpy as np
 from telesim_gui.core.twin.transforms import quat_from_matrix
 from telesim_gui.render.ghost_robot import GhostRobot
 from telesim_gui.render.overlays import Markers, Overlays, PlaneOverlay
-from telesim_gui.render.visual_body import Part, VisualBody, box_between
+from telesim_gui.render.visual_body import Part, VisualBody, bar
 
 PLANE_ENABLED = ((0.95, 0.25, 0.2, 0.18), (0.9, 0.2, 0.15, 1.0))  # sheet, bars
 PLANE_DISABLED = ((0.6, 0.62, 0.66, 0.10), (0.55, 0.57, 0.6, 1.0))
@@ -25,7 +25,7 @@ AXIS_RGBA = ((0.9, 0.15, 0.15, 1.0), (0.15, 0.75, 0.2, 1.0), (0.2, 0.35, 0.95, 1
 TARGET_RGBA = (1.0, 0.55, 0.1, 0.45)
 TCP_RGBA = (0.1, 0.85, 0.95, 1.0)
 BAR = 0.004  # m, thick enough to stay a pixel wide across the table at 640x480
-GRID = 4  # cells per side of a plane drawn without translucency
+GRID = 2  # cells per side of a plane drawn without translucency: border and a centre cross
 
 
 def plane_patch(plane: PlaneOverlay, lo, hi) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -43,12 +43,12 @@ def plane_patch(plane: PlaneOverlay, lo, hi) -> tuple[np.ndarray, np.ndarray, fl
 
 
 def _plane_parts(hu: float, hv: float, translucent: bool, colours) -> list[Part]:
-    sheet, bar = colours
+    sheet, bar_rgba = colours
     parts = [Part("box", (hu, hv, 0.001), sheet)] if translucent else []
     steps = [-1.0, 1.0] if translucent else list(np.linspace(-1.0, 1.0, GRID + 1))
     for s in steps:
-        parts.append(box_between((-hu, s * hv, 0), (hu, s * hv, 0), BAR, bar))
-        parts.append(box_between((s * hu, -hv, 0), (s * hu, hv, 0), BAR, bar))
+        parts += bar((-hu, s * hv, 0), (hu, s * hv, 0), BAR, bar_rgba)
+        parts += bar((s * hu, -hv, 0), (s * hu, hv, 0), BAR, bar_rgba)
     return parts
 
 
@@ -64,7 +64,7 @@ def _box_edges(lo, hi) -> list[Part]:
                 a[others[1]] = (lo, hi)[j][others[1]]
                 b = a.copy()
                 b[axis] = hi[axis]
-                parts.append(box_between(a, b, BAR, WORKSPACE_RGBA))
+                parts += bar(a, b, BAR, WORKSPACE_RGBA)
     return parts
 
 
@@ -74,7 +74,7 @@ def _frame_marker(radius: float, rgba, axis_length: float, axis_bar: float) -> l
     for axis, colour in enumerate(AXIS_RGBA):
         tip = np.zeros(3)
         tip[axis] = axis_length
-        parts.append(box_between((0, 0, 0), tip, axis_bar, colour))
+        parts += bar((0, 0, 0), tip, axis_bar, colour)
     return parts
 
 

@@ -19,6 +19,10 @@ from telesim_gui.core.twin.transforms import quat_from_matrix
 
 FAR_AWAY = (0.0, 0.0, -1000.0)  # beyond every preset's far plane
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
+# TinyRenderer tests every pixel of a triangle's screen bounding box, so one long bar seen at
+# an angle costs as much as several full-screen fills (the workspace box: +60 ms at 640x480).
+# Bars are cut into pieces no longer than this; EGL draws either at the same speed.
+BAR_PIECE = 0.1  # m
 
 
 @dataclass(frozen=True)
@@ -30,8 +34,16 @@ class Part:
     quat: tuple[float, float, float, float] = IDENTITY
 
 
+def bar(a, b, thickness: float, rgba) -> list[Part]:
+    """A bar of square section from point a to point b (in the body's frame), in short pieces."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    pieces = max(1, int(np.ceil(np.linalg.norm(b - a) / BAR_PIECE)))
+    ends = [a + (b - a) * k / pieces for k in range(pieces + 1)]
+    return [box_between(ends[k], ends[k + 1], thickness, rgba) for k in range(pieces)]
+
+
 def box_between(a, b, thickness: float, rgba) -> Part:
-    """A bar of square section from point a to point b (both in the body's frame)."""
+    """One box of square section from point a to point b (both in the body's frame)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     axis = b - a
     length = float(np.linalg.norm(axis))

@@ -9,6 +9,7 @@ same scene and size — the frame rate TinyRenderer gives.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -35,6 +36,16 @@ def _rss_mb(pid: int | str = "self") -> float:
     return float("nan")
 
 
+def _cpu_s(pid: int | str = "self") -> float:
+    """User + system CPU seconds of a process so far (Linux), for the per-process load."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (FileNotFoundError, ProcessLookupError, ValueError, IndexError):
+        return float("nan")
+
+
 def _spin(app: QApplication, seconds: float, until=None) -> bool:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
@@ -45,25 +56,31 @@ def _spin(app: QApplication, seconds: float, until=None) -> bool:
     return until is None
 
 
-def _tiny_fps(ref: str, app: QApplication, scene_state, camera_view) -> dict:
-    """TinyRenderer on the same scene and size, drawing continuously, in its own process."""
-    tiny = RendererProcess(ref, *RENDER_SIZE, prefer="tiny", max_fps=120, on_change_only=False)
+def _tiny_fps(ref: str, app: QApplication, window: MainWindow, camera_view) -> dict:
+    """TinyRenderer drawing the same moving scene, at the same size, in place of the window's
+    renderer: the twin's states go to it instead (the window's renderer idles meanwhile), while
+    the window and the pipeline keep running as before — the same load, another renderer."""
+    tiny = RendererProcess(ref, *RENDER_SIZE, prefer="tiny", max_fps=120, on_change_only=True)
     tiny.start()
+    session = window.session
     try:
         if not _spin(app, READY_TIMEOUT_S, lambda: tiny.wait_ready(0) or tiny.error):
             return {"fps": float("nan"), "mean_ms": float("nan"), "error": "TinyRenderer did not start"}
         if tiny.error:
             return {"fps": float("nan"), "mean_ms": float("nan"), "error": tiny.error}
-        if scene_state is not None:
-            tiny.set_state(scene_state)
         if camera_view is not None:
             tiny.set_camera(camera_view)
+        session.state_changed.disconnect(window.renderer.set_state)
+        session.state_changed.connect(tiny.set_state)
+        _spin(app, 1.0)
         first = tiny.stats()["frames"]
         start = time.monotonic()
         _spin(app, TINY_SECONDS)
         stats = tiny.stats()
         return {"fps": (stats["frames"] - first) / (time.monotonic() - start), "mean_ms": stats["mean_ms"]}
     finally:
+        if session.state_changed.is_connected(tiny.set_state):
+            session.state_changed.disconnect(tiny.set_state)
         tiny.stop()
 
 
@@ -104,6 +121,8 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         say(f"measuring for {seconds:.0f} s")
         painted0, cycles0 = window.twin_view.painted_frames, controller.status().cycles
         rendered0 = window.renderer.stats()["frames"]
+        pids = {"window": "self", "renderer": window.renderer.pid, "pipeline": controller.pid}
+        cpu0 = {name: _cpu_s(pid) for name, pid in pids.items()}
         t0 = time.monotonic()
         timer.start()
         rss_peak = 0.0
@@ -114,6 +133,7 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             rss_peak = max(rss_peak, _rss_mb() + _rss_mb(window.renderer.pid) + pipeline_rss)
         timer.stop()
         elapsed = time.monotonic() - t0
+        cpu = {name: (_cpu_s(pid) - cpu0[name]) / elapsed * 100 for name, pid in pids.items()}
         painted = window.twin_view.painted_frames - painted0
         status = controller.status()
         cycles = status.cycles - cycles0
@@ -132,6 +152,7 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             "pipeline": {"rate_hz": cycles / elapsed,
                          "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
                          "overruns": status.overruns},
+            "cpu_pct": cpu,  # of one core, per process, during the run
             "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid),
                        "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
         }
@@ -142,7 +163,7 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
 
             view = camera.preset(window.session.profile, window.view_box.currentText(), RENDER_SIZE[0] / RENDER_SIZE[1])
         ref = str(controller.loaded.path) if controller.loaded.origin == "file" else controller.loaded.label
-        tiny = _tiny_fps(ref, app, window.session.state() if window.session else None, view)
+        tiny = _tiny_fps(ref, app, window, view)
         result["tiny"] = tiny
         result["speedup_vs_tiny"] = result["rendered_fps"] / tiny["fps"] if tiny.get("fps") else float("nan")
         return result
@@ -161,6 +182,8 @@ def format_bench_gui(r: dict) -> str:
         f"{r['pipeline']['overruns']} overruns",
         f"  memory peak {r['rss_mb']['peak']:.0f} MB (window {r['rss_mb']['app']:.0f} + renderer "
         f"{r['rss_mb']['renderer']:.0f} + pipeline {r['rss_mb']['pipeline']:.0f})",
+        f"  CPU (% of one core): window {r['cpu_pct']['window']:.0f}, renderer {r['cpu_pct']['renderer']:.0f}, "
+        f"pipeline {r['cpu_pct']['pipeline']:.0f}",
         f"  TinyRenderer, same scene: {r['tiny'].get('fps', float('nan')):.1f} fps → "
         f"{r['speedup_vs_tiny']:.1f}× with {r['renderer']}",
     ])

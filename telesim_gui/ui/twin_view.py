@@ -1,8 +1,12 @@
-"""The twin view: paints the renderer process's latest frame on a timer.
+"""The twin view: paints the renderer process's latest frame on a timer, and moves its camera.
 
 The renderer writes frames into shared memory as fast as it draws them; this widget looks at
 the newest one ~60 times a second and repaints only when it changed, so a fast renderer never
 floods the event loop with one signal per frame.
+
+Mouse: left-drag orbits, right- or middle-drag pans, the wheel zooms. Ctrl+left-drag leaves
+the camera alone and reports world points on a horizontal plane instead (target_drag_*), so
+the main window can move a virtual controller by dragging in the picture.
 """
 
 from __future__ import annotations
@@ -10,21 +14,34 @@ from __future__ import annotations
 import time
 from collections import deque
 
-from PySide6.QtCore import QRectF, Qt, QTimer, Signal
+from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
+from telesim_gui.render.camera import CameraView, orbit, pan, pixel_to_ray, ray_plane, zoom
+
 POLL_MS = 16
+ORBIT_DEG_PER_PX = 0.3  # a drag across a 640-pixel picture turns the view about 190 degrees
+ZOOM_PER_NOTCH = 0.85  # one wheel notch (120 eighths of a degree) moves 15 % closer
 
 
 class TwinView(QWidget):
     frame_painted = Signal(int)  # sequence number of the frame just painted
+    camera_changed = Signal(CameraView)  # after every orbit, pan, zoom or set_view
+    # Ctrl+left-drag: the world point (numpy xyz) under the mouse on the drag plane.
+    target_drag_started = Signal(object)
+    target_dragged = Signal(object)
+    target_drag_finished = Signal(object)  # the last point reached
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setMinimumSize(320, 240)
         self._renderer = None
+        self._which = "main"
+        self._drag_height: float | None = None
+        self._gesture: tuple[str, QPointF, CameraView] | None = None  # kind, press point, view then
+        self._last_drag_point = None
         self._image: QImage | None = None
         self._pixels = None  # the numpy buffer behind _image: QImage does not own it
         self._seq = -1
@@ -35,13 +52,109 @@ class TwinView(QWidget):
         self._timer.setInterval(POLL_MS)
         self._timer.timeout.connect(self._poll)
 
-    def attach(self, renderer) -> None:
+    def attach(self, renderer, which: str = "main") -> None:
+        """Show one of the renderer's views ("main", or "second" once it is enabled)."""
         self._renderer = renderer
+        self._which = which
+        self._seq = -1
         self._timer.start()
 
     def detach(self) -> None:
         self._timer.stop()
         self._renderer = None
+        self._gesture = None
+
+    # --- camera ----------------------------------------------------------------------------
+    @property
+    def view(self) -> CameraView | None:
+        """The renderer's camera for this view: whoever set it last (a preset, the mouse)."""
+        return self._renderer.camera(self._which) if self._renderer is not None else None
+
+    def set_view(self, view: CameraView) -> None:
+        if self._renderer is not None:
+            self._renderer.set_camera(view, self._which)
+        self.camera_changed.emit(view)
+
+    def set_drag_height(self, z: float | None) -> None:
+        """Height (m) of the plane Ctrl+drag moves on; None: through the camera's target."""
+        self._drag_height = None if z is None else float(z)
+
+    def _image_rect(self) -> QRectF | None:
+        if self._image is None:
+            return None
+        iw, ih = self._image.width(), self._image.height()
+        scale = min(self.width() / iw, self.height() / ih)
+        w, h = iw * scale, ih * scale
+        return QRectF((self.width() - w) / 2, (self.height() - h) / 2, w, h)
+
+    def _drag_point(self, pos: QPointF, view: CameraView):
+        """The world point under pos on the horizontal drag plane, or None (off the picture,
+        or the ray runs above the horizon)."""
+        rect = self._image_rect()
+        if rect is None or not rect.contains(pos):
+            return None
+        iw, ih = self._image.width(), self._image.height()
+        x = (pos.x() - rect.x()) * iw / rect.width()
+        y = (pos.y() - rect.y()) * ih / rect.height()
+        origin, direction = pixel_to_ray(view, iw, ih, x, y)
+        z = view.target[2] if self._drag_height is None else self._drag_height
+        return ray_plane(origin, direction, (0.0, 0.0, z), (0.0, 0.0, 1.0))
+
+    def mousePressEvent(self, event) -> None:
+        view = self.view
+        button, pos = event.button(), event.position()
+        if view is None or self._gesture is not None:
+            return
+        if button == Qt.MouseButton.LeftButton and event.modifiers() & Qt.KeyboardModifier.ControlModifier:
+            point = self._drag_point(pos, view)
+            self._gesture = ("target", pos, view)
+            self._last_drag_point = point
+            if point is not None:
+                self.target_drag_started.emit(point)
+        elif button == Qt.MouseButton.LeftButton:
+            self._gesture = ("orbit", pos, view)
+        elif button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton):
+            self._gesture = ("pan", pos, view)
+        event.accept()
+
+    def mouseMoveEvent(self, event) -> None:
+        if self._gesture is None:
+            return
+        kind, start, view = self._gesture
+        pos = event.position()
+        dx, dy = pos.x() - start.x(), pos.y() - start.y()
+        # Each move starts again from the view at the press, so rounding never accumulates.
+        if kind == "orbit":
+            self.set_view(orbit(view, -dx * ORBIT_DEG_PER_PX, -dy * ORBIT_DEG_PER_PX))
+        elif kind == "pan":
+            rect = self._image_rect()
+            self.set_view(pan(view, dx, dy, rect.height() if rect is not None else self.height()))
+        else:
+            point = self._drag_point(pos, view)
+            if point is not None:
+                if self._last_drag_point is None:
+                    self.target_drag_started.emit(point)
+                else:
+                    self.target_dragged.emit(point)
+                self._last_drag_point = point
+        event.accept()
+
+    def mouseReleaseEvent(self, event) -> None:
+        if self._gesture is None:
+            return
+        if self._gesture[0] == "target" and self._last_drag_point is not None:
+            self.target_drag_finished.emit(self._last_drag_point)
+        self._gesture = None
+        self._last_drag_point = None
+        event.accept()
+
+    def wheelEvent(self, event) -> None:
+        view = self.view
+        notches = event.angleDelta().y() / 120
+        if view is None or not notches:
+            return
+        self.set_view(zoom(view, ZOOM_PER_NOTCH ** notches))
+        event.accept()
 
     def set_message(self, text: str) -> None:
         self.message = text
@@ -59,12 +172,10 @@ class TwinView(QWidget):
     def _poll(self) -> None:
         if self._renderer is None:
             return
-        latest = self._renderer.latest_frame()
+        latest = self._renderer.latest_frame(max(self._seq, 0), self._which)
         if latest is None:
             return
         seq, rgb = latest
-        if seq == self._seq:
-            return
         self._seq = seq
         self._pixels = rgb
         h, w, _ = rgb.shape
@@ -74,11 +185,8 @@ class TwinView(QWidget):
     def paintEvent(self, _event) -> None:
         painter = QPainter(self)
         painter.fillRect(self.rect(), QColor(32, 34, 38))
-        if self._image is not None:
-            iw, ih = self._image.width(), self._image.height()
-            scale = min(self.width() / iw, self.height() / ih)
-            w, h = iw * scale, ih * scale
-            target = QRectF((self.width() - w) / 2, (self.height() - h) / 2, w, h)
+        target = self._image_rect()
+        if target is not None:
             painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
             painter.drawImage(target, self._image)
             self.painted_frames += 1

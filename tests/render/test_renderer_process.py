@@ -84,20 +84,21 @@ def _arm_state(profile, q) -> TwinState:
     return TwinState(joints=dict(zip(profile.arm.joint_names, q, strict=True)))
 
 
-# --- the shared EGL renderer ----------------------------------------------------------------
+# --- the shared renderer (whichever "auto" picks) --------------------------------------------
 def test_starts_and_says_which_renderer_draws(renderer):
-    assert renderer.renderer in ("egl", "tiny")
-    assert renderer.renderer_detail.startswith("EGL" if renderer.renderer == "egl" else "TinyRenderer")
+    assert renderer.renderer in ("gl", "egl", "tiny")
+    names = {"gl": "OpenGL (", "egl": "EGL", "tiny": "TinyRenderer"}
+    assert renderer.renderer_detail.startswith(names[renderer.renderer])
     assert renderer.error is None
     assert renderer.is_alive() and renderer.pid != os.getpid()
 
 
-def test_uses_egl_when_it_loads(renderer):
+def test_uses_the_opengl_renderer_when_it_starts(renderer):
     import importlib.util
 
-    if importlib.util.find_spec("eglRenderer") is None:
-        pytest.skip("no eglRenderer module in this pybullet")
-    assert renderer.renderer == "egl", renderer.renderer_detail
+    if importlib.util.find_spec("moderngl") is None:
+        pytest.skip("moderngl is not installed")
+    assert renderer.renderer == "gl", renderer.renderer_detail
 
 
 def test_first_frame_is_a_real_picture(renderer):
@@ -197,7 +198,8 @@ def test_falls_back_to_tiny_and_says_why_when_egl_cannot_start(private_dirs, mon
         if r.renderer == "egl":
             pytest.skip("EGL could not be made to fail on this machine")
         assert r.renderer == "tiny"
-        assert r.renderer_detail.startswith("TinyRenderer (EGL plugin did not load: ")
+        assert r.renderer_detail.startswith("TinyRenderer (")
+        assert "EGL plugin did not load: " in r.renderer_detail
         _assert_picture(r.latest_frame()[1], (240, 320, 3))
 
 

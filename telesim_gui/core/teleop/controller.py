@@ -7,6 +7,7 @@ pipeline's thread) or trips the E-stop (which acts at once, from any thread).
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field, replace
 
@@ -32,6 +33,8 @@ from telesim_gui.core.teleop.commands import (
 from telesim_gui.core.teleop.estop import EStopLatch
 from telesim_gui.core.teleop.limits_model import LimitsModel
 from telesim_gui.core.teleop.telemetry import Telemetry
+
+FIGURES_EVERY_S = 0.25  # how often status() recomputes its percentiles
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,8 @@ class TeleopController:
         self.runner.handle_command = self._handle
         self._rate_mark: tuple[float, int] | None = None
         self._rate = 0.0
+        self._figures_at = -np.inf
+        self._figures = (float("nan"),) * 3
 
     # --- life --------------------------------------------------------------------------------
     def start(self) -> None:
@@ -210,17 +215,23 @@ class TeleopController:
             self._rate_mark = (now, cycles)
         elif self._rate_mark is None:
             self._rate_mark = (now, cycles)
-        recent_cycles = np.array(list(runner.cycle_s)[-1000:]) * 1000
-        recent_latency = np.array(list(runner.latency_s)[-200:]) * 1000
+        if now - self._figures_at > FIGURES_EVERY_S:
+            # The newest few, read from the right end, a few times a second: this runs in the
+            # pipeline's process, and every millisecond here is interpreter lock the loop waits on.
+            cycles_ms = np.fromiter(itertools.islice(reversed(runner.cycle_s), 1000), float) * 1000
+            latency_ms = np.fromiter(itertools.islice(reversed(runner.latency_s), 200), float) * 1000
+            self._figures = (float(np.percentile(cycles_ms, 99)) if len(cycles_ms) else float("nan"),
+                             float(np.percentile(latency_ms, 50)) if len(latency_ms) else float("nan"),
+                             float(np.percentile(latency_ms, 99)) if len(latency_ms) else float("nan"))
+            self._figures_at = now
+        cycle_p99, latency_p50, latency_p99 = self._figures
         last = self.latest.get()
         watchdog = ("waiting" if pl.watchdog.last_valid is None
                     else "tripped" if "no valid sample" in pl.clutch.released_by else "ok")
         return PipelineStatus(
             running=runner.started_at is not None and runner.stopped_at is None,
             rate_hz=self._rate,
-            cycle_p99_ms=float(np.percentile(recent_cycles, 99)) if len(recent_cycles) else float("nan"),
-            latency_p50_ms=float(np.percentile(recent_latency, 50)) if len(recent_latency) else float("nan"),
-            latency_p99_ms=float(np.percentile(recent_latency, 99)) if len(recent_latency) else float("nan"),
+            cycle_p99_ms=cycle_p99, latency_p50_ms=latency_p50, latency_p99_ms=latency_p99,
             engaged=bool(last and last.engaged), estopped=self.estop.latched, homing=pl.homing,
             hold_reason=last.hold_reason if last else "", holds=pl.counters.holds,
             rejected=dict(pl.counters.rejected), watchdog=watchdog, watchdog_trips=pl.counters.watchdog_trips,

@@ -15,7 +15,7 @@ import time
 import traceback
 from multiprocessing import connection, parent_process
 
-SNAPSHOT_HZ = 60.0
+SNAPSHOT_HZ = 60.0  # the window paints at ≤ 60 fps; each snapshot costs ~0.1 ms of lock
 
 
 def _resolve(controller, path: str):
