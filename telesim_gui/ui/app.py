@@ -20,7 +20,13 @@ def _screenshot_when_drawn(app: QApplication, window: MainWindow, path: Path, re
 
     def attempt():
         waited["ms"] += 200
-        drawn = (window.twin_view.has_frame and waited["ms"] >= 1000) or bool(window.problems)
+        # The picture, the renderer's name and a running pipeline, then a second more so every
+        # panel has polled what it shows (they poll at 2–4 Hz).
+        ready = (window.twin_view.has_frame and window.renderer is not None and window.renderer.wait_ready(0)
+                 and window.controller is not None and window.controller.status().rate_hz > 100)
+        if ready and "since" not in waited:
+            waited["since"] = waited["ms"]
+        drawn = ("since" in waited and waited["ms"] - waited["since"] >= 1200) or bool(window.problems)
         if not drawn and waited["ms"] < SCREENSHOT_TIMEOUT_S * 1000:
             QTimer.singleShot(200, attempt)
             return
@@ -48,7 +54,8 @@ def run_gui(robot: str | None = None, renderer: str = "auto", screenshot: Path |
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("telesim-gui")
     app.setApplicationVersion(__version__)
-    window = MainWindow(robot=robot, renderer=renderer)
+    # Screenshots for the docs must not depend on (or change) the user's remembered settings.
+    window = MainWindow(robot=robot, renderer=renderer, remember=screenshot is None)
     window.show()
     result = {"code": 0}
     # Ctrl+C in the terminal closes the window properly (the renderer process goes with it).

@@ -30,9 +30,14 @@ class Docks:
         window.tabifyDockWidget(self.docks["connection"], self.docks["pipeline"])
         self.docks["safety"].raise_()
         self.docks["connection"].raise_()
-        window.resizeDocks([self.docks["connection"], self.docks["safety"]], [300, 340], Qt.Orientation.Horizontal)
-        window.resizeDocks([self.docks["plots"]], [200], Qt.Orientation.Vertical)
         self.panels: dict[str, object] = {}
+
+    def apply_default_sizes(self) -> None:
+        """Side columns and the plot strip sized so the twin view keeps its 640×480 (once the
+        window is shown: Qt ignores dock sizes before that)."""
+        w = self.window
+        w.resizeDocks([self.docks["connection"], self.docks["safety"]], [300, 330], Qt.Orientation.Horizontal)
+        w.resizeDocks([self.docks["plots"]], [170], Qt.Orientation.Vertical)
 
     def add_second_view(self, view) -> None:
         dock = QDockWidget("Second view", self.window)

@@ -50,6 +50,7 @@ class MainWindow(QMainWindow):
         self.renderer: RendererProcess | None = None
         self.problems: list[str] = []
         self._last_fed = None
+        self._sized = False
 
         self.twin_view = TwinView()
         self.problems_view = ProblemsView()
@@ -350,6 +351,13 @@ class MainWindow(QMainWindow):
             self.second_view.detach()
             self.renderer.disable_second_view()
         self.docks.docks["second"].setVisible(on)
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        if not self._sized:
+            self._sized = True
+            if not self.settings.window_state:  # a remembered layout wins
+                QTimer.singleShot(0, self.docks.apply_default_sizes)
 
     def keyPressEvent(self, event) -> None:
         if self.controller is not None and handle_key(self.controller.virtual, event.key()):

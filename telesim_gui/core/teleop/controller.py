@@ -88,6 +88,7 @@ class TeleopController:
         self._rate_mark: tuple[float, int] | None = None
         self._rate = 0.0
         self._figures_at = -np.inf
+        self._last_received: float | None = None
         self._figures = (float("nan"),) * 3
 
     # --- life --------------------------------------------------------------------------------
@@ -197,7 +198,11 @@ class TeleopController:
 
     def _release(self, cmd: JointCommand) -> None:
         self.latest.set(cmd)
-        latency = (time.monotonic() - cmd.sample_received) * 1000 if cmd.sample_received else np.nan
+        # Latency is the sample's, counted once: for the command that first answered it (later
+        # commands reuse the same sample until the next arrives; their age is not latency).
+        fresh = cmd.sample_received is not None and cmd.sample_received != self._last_received
+        self._last_received = cmd.sample_received
+        latency = (time.monotonic() - cmd.sample_received) * 1000 if fresh else np.nan
         load = self.gripper_output.status().load_pct
         self.telemetry.record(cmd.t, latency, self.pipeline.ik.position_error * 1000 if cmd.engaged else np.nan,
                               np.nan if load is None else load)

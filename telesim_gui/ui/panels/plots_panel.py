@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QVBoxLayout, QWidget
+from PySide6.QtWidgets import QHBoxLayout, QWidget
 
 from telesim_gui.core.teleop.telemetry import Telemetry
 
@@ -62,7 +62,7 @@ class PlotsPanel(QWidget):
         self.bucket = bucket_size(telemetry)
         self._drawn_until = float("nan")
         self.refresh_ms = float("nan")  # the last refresh's cost, for the status bar and tests
-        layout = QVBoxLayout(self)
+        layout = QHBoxLayout(self)  # side by side: a short strip under the twin view
         layout.setContentsMargins(0, 0, 0, 0)
         self.plots: dict[str, pg.PlotWidget] = {}
         self.curves: dict[str, pg.PlotCurveItem] = {}
