@@ -138,16 +138,7 @@ class CollisionModel:
 
     def _moving_links(self) -> set[int]:
         """Links that an arm joint moves: the first arm joint's child and everything below it."""
-        first = self.world.arm_indices[0]
-        moving = set()
-        for link in self.names:
-            walk = link
-            while walk != -1:
-                if walk == first:
-                    moving.add(link)
-                    break
-                walk = self._parent(walk)
-        return moving
+        return _subtree_links(self, self.world.arm_indices[0])
 
     def _pairs(self, samples: int) -> list[tuple[int, int]]:
         # The gripper's own links (palm and fingers) touch by design when it closes.
