@@ -50,6 +50,7 @@ class MainWindow(QMainWindow):
         self.renderer: RendererProcess | None = None
         self.problems: list[str] = []
         self._last_fed = None
+        self._last_target = None
         self._sized = False
 
         self.twin_view = TwinView()
@@ -236,7 +237,12 @@ class MainWindow(QMainWindow):
         cmd = self.controller.latest.get()
         if cmd is None or cmd is self._last_fed:
             return
-        self._last_fed = cmd
+        last, self._last_fed = self._last_fed, cmd
+        target = self.controller.target
+        if (last is not None and np.array_equal(cmd.q, last.q) and cmd.gripper.position == last.gripper.position
+                and target is None and self._last_target is None):
+            return  # a new command, the same arm: a still scene must not keep the renderer busy
+        self._last_target = target
         self.session.show_command(cmd.q, cmd.gripper.position)
         if self.renderer is not None:
             c = self.controller

@@ -123,8 +123,11 @@ def test_closing_the_window_stops_the_renderer_process(qtbot):
 
 def test_camera_presets_change_the_picture(window, qtbot):
     qtbot.waitUntil(lambda: window.twin_view.painted_frames > 0, timeout=90_000)
-    seq, before = window.renderer.latest_frame()
+    _, before = window.renderer.latest_frame()
     window.view_box.setCurrentText("birds-eye")
-    qtbot.waitUntil(lambda: window.renderer.latest_frame()[0] > seq, timeout=20_000)
-    _, after = window.renderer.latest_frame()
-    assert np.abs(after.astype(int) - before.astype(int)).mean() > 5
+
+    def changed() -> bool:  # frames keep coming (the twin follows the pipeline): wait for the view
+        _, after = window.renderer.latest_frame()
+        return np.abs(after.astype(int) - before.astype(int)).mean() > 5
+
+    qtbot.waitUntil(changed, timeout=20_000)
