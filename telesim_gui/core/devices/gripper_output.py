@@ -8,10 +8,10 @@ output must never close harder than it.
 from __future__ import annotations
 
 import abc
-import threading
 from dataclasses import dataclass
 
 from telesim_gui.core.config.gripper import Gripper
+from telesim_gui.core.devices.output_link import OutputLink
 from telesim_gui.core.motion.command import GripperCommand
 
 
@@ -23,13 +23,7 @@ class GripperStatus:
     last_error: str | None = None
 
 
-class GripperOutput(abc.ABC):
-    def __init__(self, name: str):
-        self.name = name
-        self._lock = threading.Lock()
-        self._state = "disconnected"
-        self._last_error: str | None = None
-
+class GripperOutput(OutputLink, abc.ABC):
     @abc.abstractmethod
     def connect(self) -> None: ...
 
@@ -43,30 +37,13 @@ class GripperOutput(abc.ABC):
     def position_and_load(self) -> tuple[float | None, float | None]: ...
 
     def send(self, command: GripperCommand, t: float) -> None:
-        if self._state == "connected":
+        if self.delivering:
             self._deliver(command, t)
-
-    def stop(self) -> None:
-        """E-stop: hold where it is, deliver nothing until resume()."""
-        with self._lock:
-            if self._state == "connected":
-                self._state = "stopped"
-
-    def resume(self) -> None:
-        with self._lock:
-            if self._state == "stopped":
-                self._state = "connected"
 
     def status(self) -> GripperStatus:
         position, load = self.position_and_load()
         with self._lock:
             return GripperStatus(self._state, position, load, self._last_error)
-
-    def _set_state(self, state: str, error: str | None = None) -> None:
-        with self._lock:
-            self._state = state
-            if error is not None:
-                self._last_error = error
 
 
 class SimGripper(GripperOutput):

@@ -1,18 +1,18 @@
 """Where released joint commands go: the base every robot output (ROS, UR RTDE, …) builds on,
 and the simulated robot used when no robot is connected.
 
-Contract: `send()` never blocks the pipeline (a real driver hands the command to its own thread)
-and `stop()` works from any thread and takes effect at once — the E-stop calls it directly.
+Contract: `send()` never blocks the pipeline (a real driver hands the command to its own thread);
+`stop()` (OutputLink) works from any thread and takes effect at once — the E-stop calls it.
 """
 
 from __future__ import annotations
 
 import abc
-import threading
 from dataclasses import dataclass
 
 import numpy as np
 
+from telesim_gui.core.devices.output_link import OutputLink
 from telesim_gui.core.devices.pose_source import RateMeter
 from telesim_gui.core.motion.command import JointCommand
 
@@ -25,16 +25,13 @@ class OutputStatus:
     last_error: str | None = None
 
 
-class RobotOutput(abc.ABC):
+class RobotOutput(OutputLink, abc.ABC):
     simulated = False
 
     def __init__(self, name: str):
-        self.name = name
+        super().__init__(name)
         self._rate = RateMeter()
-        self._lock = threading.Lock()
-        self._state = "disconnected"
         self._sent = 0
-        self._last_error: str | None = None
 
     @abc.abstractmethod
     def connect(self) -> None: ...
@@ -51,26 +48,12 @@ class RobotOutput(abc.ABC):
         """Make the robot stop now (a protective stop), from any thread."""
 
     def send(self, command: JointCommand) -> None:
-        if self._state != "connected":
+        if not self.delivering:
             return
         self._deliver(command)
         self._rate.record()
         with self._lock:
             self._sent += 1
-
-    def stop(self) -> None:
-        """E-stop: nothing more is delivered until connect() (or resume()) is called again."""
-        with self._lock:
-            was = self._state
-            if was == "connected":
-                self._state = "stopped"
-        if was == "connected":
-            self._halt()
-
-    def resume(self) -> None:
-        with self._lock:
-            if self._state == "stopped":
-                self._state = "connected"
 
     def reported_joints(self) -> np.ndarray | None:
         """Joint positions the robot says it is at, or None if it does not report them."""
@@ -79,12 +62,6 @@ class RobotOutput(abc.ABC):
     def status(self) -> OutputStatus:
         with self._lock:
             return OutputStatus(self._state, self._rate.rate(), self._sent, self._last_error)
-
-    def _set_state(self, state: str, error: str | None = None) -> None:
-        with self._lock:
-            self._state = state
-            if error is not None:
-                self._last_error = error
 
 
 class SimRobotOutput(RobotOutput):
