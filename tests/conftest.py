@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -17,3 +19,27 @@ def user_dirs(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("TELESIM_CONFIG_DIR", str(base / "config"))
     monkeypatch.setenv("TELESIM_CACHE_DIR", str(base / "cache"))
     return base
+
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def ur3_copy(tmp_path) -> Path:
+    """The built-in UR3 profile copied to a lab folder of its own, free to edit and save."""
+    path = tmp_path / "lab" / "ur3_t42.yaml"
+    path.parent.mkdir()
+    shutil.copy(REPO / "robots" / "ur3_t42.yaml", path)
+    return path
+
+
+@pytest.fixture
+def controller():
+    """A running in-process teleoperation session on the UR3, stopped after the test."""
+    from telesim_gui.core.config.registry import load_profile
+    from telesim_gui.core.teleop.controller import TeleopController
+
+    c = TeleopController(load_profile("ur3_t42", deep=False))
+    c.start()
+    yield c
+    c.stop()

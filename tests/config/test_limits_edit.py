@@ -9,7 +9,6 @@ the same edit written to the file.
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from datetime import datetime
 from pathlib import Path
 
@@ -32,14 +31,6 @@ from telesim_gui.core.config.registry import load_profile
 REPO = Path(__file__).resolve().parents[2]
 UR3_YAML = REPO / "robots" / "ur3_t42.yaml"
 BAXTER_YAML = REPO / "robots" / "baxter.yaml"
-
-
-@pytest.fixture
-def ur3_copy(tmp_path) -> Path:
-    path = tmp_path / "lab" / "ur3_t42.yaml"
-    path.parent.mkdir()
-    shutil.copy(UR3_YAML, path)
-    return path
 
 
 @pytest.fixture

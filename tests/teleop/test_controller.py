@@ -7,9 +7,7 @@ import time
 import numpy as np
 import pytest
 
-from telesim_gui.core.config.registry import load_profile
 from telesim_gui.core.teleop.commands import ApplyLimits, GoHome
-from telesim_gui.core.teleop.controller import TeleopController
 
 
 def wait_for(predicate, timeout=5.0):
@@ -19,14 +17,6 @@ def wait_for(predicate, timeout=5.0):
             return True
         time.sleep(0.01)
     return False
-
-
-@pytest.fixture
-def controller():
-    c = TeleopController(load_profile("ur3_t42", deep=False))
-    c.start()
-    yield c
-    c.stop()
 
 
 

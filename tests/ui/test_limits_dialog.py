@@ -5,7 +5,6 @@ Cancel changes nothing. Works on a copy of robots/ur3_t42.yaml in a temporary fo
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pytest
@@ -19,14 +18,6 @@ from telesim_gui.ui.dialogs.limits_dialog import LimitsDialog, object_name
 
 REPO = Path(__file__).resolve().parents[2]
 UR3_YAML = REPO / "robots" / "ur3_t42.yaml"
-
-
-@pytest.fixture
-def ur3_copy(tmp_path) -> Path:
-    path = tmp_path / "lab" / "ur3_t42.yaml"
-    path.parent.mkdir()
-    shutil.copy(UR3_YAML, path)
-    return path
 
 
 @pytest.fixture

@@ -1,19 +1,6 @@
-"""A running teleoperation session for the panels to observe, stopped after each test."""
+"""Helpers for the panel tests (the running `controller` fixture is in tests/conftest.py)."""
 
 from __future__ import annotations
-
-import pytest
-
-from telesim_gui.core.config.registry import load_profile
-from telesim_gui.core.teleop.controller import TeleopController
-
-
-@pytest.fixture
-def controller():
-    c = TeleopController(load_profile("ur3_t42", deep=False))
-    c.start()
-    yield c
-    c.stop()
 
 
 def show(qtbot, widget):
