@@ -51,6 +51,7 @@ class MainWindow(QMainWindow):
         self.problems: list[str] = []
         self._last_fed = None
         self._last_target = None
+        self._last_cubes: dict = {}
         self._sized = False
 
         self.twin_view = TwinView()
@@ -239,11 +240,12 @@ class MainWindow(QMainWindow):
             return
         last, self._last_fed = self._last_fed, cmd
         target = self.controller.target
+        cubes = self.controller.cube_poses()
         if (last is not None and np.array_equal(cmd.q, last.q) and cmd.gripper.position == last.gripper.position
-                and target is None and self._last_target is None):
+                and target is None and self._last_target is None and not _cubes_moved(cubes, self._last_cubes)):
             return  # a new command, the same arm: a still scene must not keep the renderer busy
-        self._last_target = target
-        self.session.show_command(cmd.q, cmd.gripper.position)
+        self._last_target, self._last_cubes = target, cubes
+        self.session.show_command(cmd.q, cmd.gripper.position, cubes)
         if self.renderer is not None:
             c = self.controller
             real = None
@@ -292,8 +294,8 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Origin re-centred on the gripper: engage again", 3000)
 
     def reset_cubes(self) -> None:
-        if self.session is not None:
-            self.session.reset_cubes()
+        if self.controller is not None:
+            self.controller.reset_cubes()  # the task's physics holds the cubes; the view follows
             self.statusBar().showMessage("Cubes reset", 2000)
 
     def go_home(self) -> None:
@@ -415,3 +417,12 @@ class MainWindow(QMainWindow):
                 self.statusBar().showMessage(f"settings not saved: {exc}", 5000)
         self._stop_twin()
         super().closeEvent(event)
+
+
+def _cubes_moved(a: dict, b: dict, tol: float = 1e-4) -> bool:
+    """Did any cube move by more than `tol` (m, or quaternion component)? A resting cube in the
+    physics drifts by nanometres; that must not keep the renderer drawing."""
+    if a.keys() != b.keys():
+        return True
+    return any(max(abs(x - y) for x, y in zip((*pa, *qa), (*pb, *qb), strict=True)) > tol
+               for (pa, qa), (pb, qb) in ((a[k], b[k]) for k in a))

@@ -50,21 +50,25 @@ def test_window_draws_the_twin_and_names_the_renderer(window, qtbot):
 def test_reset_cubes_and_home_publish_the_twin_state(window, qtbot):
     qtbot.waitUntil(lambda: window.renderer.wait_ready(0), timeout=90_000)
     session = window.session
-    # Disturb the twin first, so the actions have something to undo.
-    from telesim_gui.core.twin.bullet import p
-
-    for body in (b for n, b in session.world.objects.items() if n.startswith("cube:")):
-        p.resetBasePositionAndOrientation(body, (0.3, 0.3, 0.4), (0, 0, 0.38, 0.92),
-                                          physicsClientId=session.world.cid)
     seen = []
     session.state_changed.connect(seen.append)
-    window.reset_action.trigger()
-    assert seen, "reset cubes publishes the twin state at once"
-    cubes = {k: v for k, v in seen[-1].objects.items() if k.startswith("cube:")}
     task = session.profile.task
+    front = task.cubes[0]
+
+    def front_cube():
+        return seen[-1].objects.get(f"cube:{front.name}") if seen else None
+
+    # Disturb the task's physics first (in the pipeline's process): the cube falls from where it
+    # is put, and the view follows it.
+    tossed = (task.target.xy[0], task.target.xy[1], task.table.top_z + 0.3)
+    window.controller.call("task.place_cube", front.name, tossed, wait=True)
+    qtbot.waitUntil(lambda: front_cube() is not None and abs(front_cube()[0][0] - task.target.xy[0]) < 0.05
+                    and front_cube()[0][2] < tossed[2] - 0.05, timeout=10_000)
+    window.reset_action.trigger()
     for cube in task.cubes:
-        assert cubes[f"cube:{cube.name}"][0] == pytest.approx(task.cube_position(cube))
-        assert cubes[f"cube:{cube.name}"][1] == pytest.approx((0, 0, 0, 1))
+        qtbot.waitUntil(lambda cube=cube: seen[-1].objects[f"cube:{cube.name}"][0]
+                        == pytest.approx(task.cube_position(cube), abs=1e-3), timeout=5_000)
+        assert seen[-1].objects[f"cube:{cube.name}"][1] == pytest.approx((0, 0, 0, 1), abs=1e-3)
     # Move the arm with the virtual controller, then Home drives it back through the pipeline.
     names = session.profile.arm.joint_names
     window.engage_action.trigger()

@@ -131,6 +131,7 @@ class TeleopClient:
         self._ids = itertools.count(1)
         self._replies: dict[int, tuple[bool, object]] = {}
         self._conn = self._process = None
+        self._task_events: list = []  # detected in the process, not yet taken by the window
 
     # --- life --------------------------------------------------------------------------------
     def start(self) -> None:
@@ -181,6 +182,7 @@ class TeleopClient:
                 self.latest.set(snap.command)
             if len(snap.telemetry_t):
                 self.telemetry.extend(snap.telemetry_t, snap.telemetry)
+            self._task_events.extend(snap.task_events)
             if snap.estopped and not self.estop.latched:
                 self.estop.trip("E-stop in the pipeline")
         elif kind == "reply":
@@ -222,6 +224,17 @@ class TeleopClient:
 
     def set_engaged(self, on: bool) -> None:
         self.call("set_engaged", bool(on))
+
+    def reset_cubes(self) -> None:
+        self.call("reset_cubes")
+
+    def cube_poses(self) -> dict:
+        return dict(self.snapshot.cubes) if self.snapshot else {}
+
+    def take_task_events(self) -> list:
+        """The events the twin detected since the last call (the window logs them)."""
+        events, self._task_events = self._task_events, []
+        return events
 
     def trip_estop(self, reason: str = "E-stop pressed") -> None:
         self.call("trip_estop", reason)  # first: the process stops every output on receipt

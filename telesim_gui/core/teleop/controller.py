@@ -23,6 +23,7 @@ from telesim_gui.core.events import Emitter
 from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.runner import PipelineRunner
+from telesim_gui.core.task.task_twin import TaskTwin
 from telesim_gui.core.teleop.commands import (
     ApplyLimits,
     CalibrateOrigin,
@@ -83,6 +84,9 @@ class TeleopController:
         self.latest: LatestValue[JointCommand] = LatestValue()
         self.limits_applied: Emitter[LimitsResult] = Emitter()  # emitted on the pipeline's thread
         self.limits = LimitsModel(loaded.profile, lambda profile: self.post(ApplyLimits(profile)))
+        # The task's physics follows every released command: cubes fall, stack and are carried in
+        # the twin, and the detector logs picks, places and towers from them.
+        self.task = TaskTwin(loaded)
         self.runner = PipelineRunner(self.pipeline, self.source, sinks=[self._release])
         self.runner.handle_command = self._handle
         self._rate_mark: tuple[float, int] | None = None
@@ -90,6 +94,7 @@ class TeleopController:
         self._figures_at = -np.inf
         self._last_received: float | None = None
         self._figures = (float("nan"),) * 3
+        self._task_seen = 0
 
     # --- life --------------------------------------------------------------------------------
     def start(self) -> None:
@@ -103,6 +108,7 @@ class TeleopController:
         for device in (self.source, self.virtual, self.robot_output, self.gripper_output):
             device.close()
         self.pipeline.close()
+        self.task.close()
 
     # --- from the window ---------------------------------------------------------------------
     def post(self, command) -> None:
@@ -129,8 +135,20 @@ class TeleopController:
         if old is not self.virtual:
             old.close()
 
+    def reset_cubes(self) -> None:
+        """Cubes back on the triangle (done before the next cycle's physics)."""
+        self.task.reset_cubes()
+
+    def cube_poses(self) -> dict:
+        return self.task.cube_poses()
+
+    def take_task_events(self) -> list:
+        """The events the twin detected since the last call (the window logs them)."""
+        self._task_seen, events = self.task.events_since(self._task_seen)
+        return events
+
     def use_source(self, spec: str) -> None:
-        """Drive from `spec`: "virtual", "udp://HOST:PORT?id=ID" or "script:NAME".
+        """Drive from `spec`: "virtual", "udp://HOST:PORT?id=ID", "script:NAME" or "autopilot".
 
         ValueError with a message for people if it cannot be opened; the virtual controller
         drives meanwhile (the pipeline always has a source).
@@ -139,7 +157,15 @@ class TeleopController:
             if self.source is not self.virtual:
                 self.set_source(self.virtual)
             return
-        source = open_source(spec, self.loaded.profile, self.home_tcp)  # ValueError: not a source
+        if spec == "autopilot":
+            from telesim_gui.core.task.autopilot_source import AutopilotSource
+
+            pl = self.pipeline
+            source = AutopilotSource(self.loaded, self.task, lambda: pl.q,
+                                     allowed=lambda: pl.operator_enabled and not pl.estopped,
+                                     bound=lambda: pl.clutch.engaged)
+        else:
+            source = open_source(spec, self.loaded.profile, self.home_tcp)  # ValueError: not a source
         if self.source is not self.virtual:
             # Let the old device go first: reopening the same port must not find it held by us.
             self.set_source(self.virtual)
@@ -198,6 +224,7 @@ class TeleopController:
 
     def _release(self, cmd: JointCommand) -> None:
         self.latest.set(cmd)
+        self.task.follow(cmd)
         # Latency is the sample's, counted once: for the command that first answered it (later
         # commands reuse the same sample until the next arrives; their age is not latency).
         fresh = cmd.sample_received is not None and cmd.sample_received != self._last_received

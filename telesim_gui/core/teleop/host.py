@@ -75,12 +75,12 @@ def serve(ref: str, conn: connection.Connection, settings=None) -> None:
     listener = threading.Thread(target=listen, name="pipeline-requests", daemon=True)
     listener.start()
     parent = parent_process()
-    seen = 0
+    seen = task_seen = 0
     period = 1.0 / SNAPSHOT_HZ
     try:
         while not stop.is_set() and (parent is None or parent.is_alive()):
-            snap = take(controller, seen)
-            seen = snap.telemetry_total
+            snap = take(controller, seen, task_seen)
+            seen, task_seen = snap.telemetry_total, snap.task_events_total
             send(("snapshot", snap))
             stop.wait(period)
     finally:

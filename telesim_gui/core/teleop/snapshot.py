@@ -35,10 +35,15 @@ class Snapshot:
     telemetry_total: int
     telemetry_t: np.ndarray
     telemetry: dict[str, np.ndarray]
+    cubes: dict  # "cube:NAME" -> (position, orientation), from the task's physics
+    held_cube: str | None
+    task_events_total: int
+    task_events: list  # TaskEvents detected since the last snapshot
 
 
-def take(c: TeleopController, telemetry_seen: int) -> Snapshot:
+def take(c: TeleopController, telemetry_seen: int, task_seen: int = 0) -> Snapshot:
     total, t, values = c.telemetry.since(telemetry_seen)
+    task_total, task_events = c.task.events_since(task_seen)
     return Snapshot(
         command=c.latest.get(), status=c.status(), target=c.target, operator_enabled=c.operator_enabled,
         estopped=c.estop.latched, source_name=c.source_name, source_status=c.source_status(),
@@ -46,4 +51,5 @@ def take(c: TeleopController, telemetry_seen: int) -> Snapshot:
         virtual_engage=c.virtual.engage, robot_name=c.robot_output.name, robot_status=c.robot_output.status(),
         robot_simulated=c.robot_output.simulated, robot_joints=c.robot_output.reported_joints(),
         gripper_name=c.gripper_output.name, gripper_status=c.gripper_output.status(),
-        telemetry_total=total, telemetry_t=t, telemetry=values)
+        telemetry_total=total, telemetry_t=t, telemetry=values, cubes=c.task.cube_poses(), held_cube=c.task.held,
+        task_events_total=task_total, task_events=task_events)

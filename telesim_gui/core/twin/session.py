@@ -30,11 +30,15 @@ class TwinSession:
         self.world.reset_cubes()
         self.state_changed.emit(self.world.state())
 
-    def show_command(self, q, gripper_position: float) -> None:
-        """Mirror a released command: the arm and the gripper as the pipeline left them."""
+    def show_command(self, q, gripper_position: float, cubes: dict | None = None) -> None:
+        """Mirror a released command: the arm and the gripper as the pipeline left them, and the
+        cubes where the task's physics has them ("cube:NAME" -> (position, orientation))."""
         self.world.set_arm(q)
         self.world.set_gripper(gripper_position)
-        self.state_changed.emit(self.world.state())
+        state = self.world.state()
+        if cubes:
+            state.objects.update(cubes)
+        self.state_changed.emit(state)
 
     def tcp_pose(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Where the twin's TCP is now (the marker in the view)."""

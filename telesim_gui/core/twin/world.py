@@ -15,12 +15,8 @@ import numpy as np
 
 from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.twin.bullet import p, quiet
-from telesim_gui.core.twin.transforms import quat_about_z, quat_from_rpy
-
-CUBE_COLOURS = ((0.85, 0.15, 0.15, 1), (0.15, 0.65, 0.2, 1), (0.15, 0.35, 0.85, 1), (0.9, 0.75, 0.1, 1))
-TABLE_COLOUR = (0.72, 0.58, 0.42, 1)
-TARGET_COLOUR = (0.1, 0.8, 0.3, 0.55)
-FLOOR_DROP = 0.72  # a typical lab table height, for the floor drawn under it
+from telesim_gui.core.twin.scene import TaskScene
+from telesim_gui.core.twin.transforms import quat_from_rpy
 
 
 @dataclass
@@ -64,12 +60,8 @@ class TwinWorld:
         self._colour_links()
         self.arm_indices = [self.joint_index[n] for n in profile.arm.joint_names]
         self.gripper_indices = [self.joint_index[j.name] for j in profile.gripper.joints]
-        self.objects: dict[str, int] = {}
-        self._build_table()
-        self._build_cubes()
-        self._build_target()
-        if decor:
-            self._build_decor()
+        self.scene = TaskScene(self.cid, profile, decor=decor)
+        self.objects: dict[str, int] = self.scene.objects
         for name, value in profile.model.rest_joints.items():
             p.resetJointState(self.robot, self.joint_index[name], value, physicsClientId=self.cid)
         self.set_arm(profile.arm.home)
@@ -86,58 +78,9 @@ class TwinWorld:
             if rgba is not None:
                 p.changeVisualShape(self.robot, link, rgbaColor=list(rgba), physicsClientId=self.cid)
 
-    # --- scene -----------------------------------------------------------------------------
-    def _box(self, name, center, size, colour, *, mass=0.0, collide=True, orientation=(0, 0, 0, 1)):
-        half = [s / 2 for s in size]
-        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=colour, physicsClientId=self.cid)
-        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid) if collide else -1
-        body = p.createMultiBody(mass, col, vis, list(center), list(orientation), physicsClientId=self.cid)
-        self.objects[name] = body
-        return body
-
-    def _build_table(self):
-        table = self.profile.task.table
-        self._box("table", table.center, table.size, TABLE_COLOUR)
-        for i, box in enumerate(self.profile.safety.collision_world.obstacles):
-            self._box(f"obstacle:{box.name or i}", box.center, box.size, (0.5, 0.5, 0.55, 1),
-                      orientation=quat_from_rpy(box.rpy).tolist())
-
-    def _build_cubes(self):
-        task = self.profile.task
-        s = task.cube_size
-        for i, cube in enumerate(task.cubes):
-            body = self._box(f"cube:{cube.name}", task.cube_position(cube), (s, s, s),
-                             CUBE_COLOURS[i % len(CUBE_COLOURS)], mass=task.cube_mass)
-            p.changeDynamics(body, -1, lateralFriction=1.0, physicsClientId=self.cid)
-
-    def _build_target(self):
-        task = self.profile.task
-        side = task.target_size
-        # Drawn 1 mm above the table so it never z-fights; no collision, it is paint on the table.
-        center = (task.target.xy[0], task.target.xy[1], task.table.top_z + 0.0005)
-        self._box("target", center, (side, side, 0.001), TARGET_COLOUR, collide=False)
-
-    def _build_decor(self):
-        table = self.profile.task.table
-        cx, cy, _ = table.center
-        sx, sy, _ = table.size
-        floor_z = table.top_z - FLOOR_DROP
-        self._box("decor:floor", (cx, cy, floor_z - 0.005), (max(sx, 2.5) * 2, max(sy, 2.5) * 2, 0.01),
-                  (0.86, 0.87, 0.89, 1), collide=False)
-        leg_h = FLOOR_DROP - table.size[2]
-        for ix in (-1, 1):
-            for iy in (-1, 1):
-                center = (cx + ix * (sx / 2 - 0.04), cy + iy * (sy / 2 - 0.04), floor_z + leg_h / 2)
-                self._box(f"decor:leg{ix}{iy}", center, (0.04, 0.04, leg_h), (0.45, 0.36, 0.27, 1), collide=False)
-
     def reset_cubes(self) -> None:
         """Put every cube back exactly on its triangle vertex, at rest."""
-        task = self.profile.task
-        for cube in task.cubes:
-            body = self.objects[f"cube:{cube.name}"]
-            p.resetBasePositionAndOrientation(body, task.cube_position(cube), quat_about_z(cube.yaw).tolist(),
-                                              physicsClientId=self.cid)
-            p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.cid)
+        self.scene.reset_cubes()
 
     # --- robot -----------------------------------------------------------------------------
     def set_arm(self, q) -> None:

@@ -1,0 +1,1 @@
+"""Study mode: protocol, participants, the event journal, metrics, exports and analysis (no Qt)."""

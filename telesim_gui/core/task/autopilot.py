@@ -1,0 +1,229 @@
+"""The autopilot: a scripted operator who builds towers through the pose-to-motion pipeline.
+
+It is a hand, not a joint setter: it says where the hand should be (and how closed the grip),
+and the pipeline — clutch, filter, guard, IK, safety filter — moves the arm. It watches the TCP
+as an operator watches the robot: a move ends when the TCP has arrived (or after a patience
+timeout), then the grip closes or opens. It reads where each cube is when it goes for it, so a
+cube that slid is still picked. What it means to do is its ground truth, to compare with what
+the twin detects.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from telesim_gui.core.task.grasp_plan import GraspPlanner
+from telesim_gui.core.twin.transforms import angle_between, quat_to_matrix
+
+HAND_SPEED = 0.25  # m/s: a careful operator's pace
+TURN_SPEED = 1.2  # rad/s
+ARRIVED_M = 0.007
+ARRIVED_RAD = np.radians(3.0)
+PATIENCE_S = 2.0  # a move that has not arrived by then is given up on
+CLEARANCE_M = 0.08  # above a cube or the tower before going down to it
+RELEASE_GAP_M = 0.004  # how far above its resting place the cube is let go
+GRIP_CLOSE_S = 0.6
+GRIP_OPEN_S = 0.4
+BIND_GRACE_S = 0.2  # the pipeline binds on the sample after the first; allow it this long
+
+
+@dataclass(frozen=True)
+class Intent:
+    kind: str  # pick | place | tower | reset
+    t: float
+    cube: str = ""
+
+
+@dataclass
+class _Step:
+    kind: str  # move | grip | wait | mark | reset
+    pose: tuple[np.ndarray, np.ndarray] | None = None
+    grip: float = 0.0
+    seconds: float = 0.0
+    mark: str = ""
+    cube: str = ""
+
+
+def _min_jerk(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    dot = float(np.dot(a, b))
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:
+        q = a + s * (b - a)
+        return q / np.linalg.norm(q)
+    theta = np.arccos(dot)
+    return (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
+
+
+@dataclass
+class AutopilotState:
+    hand: tuple[np.ndarray, np.ndarray]
+    grip: float = 0.0
+    engage: bool = False
+
+
+class TowerAutopilot:
+    """Stacks every cube on the target, in a fixed order, again and again.
+
+    `cube_pose(name)` → (position, orientation) of a cube now; `arm_q()` → the arm's joints now;
+    `reset_cubes()` puts the cubes back (what the experimenter does after a tower).
+    """
+
+    def __init__(self, planner: GraspPlanner, task, start_pose, cube_pose: Callable, reset_cubes: Callable,
+                 arm_q: Callable, order: list[str] | None = None, tower_height: Callable[[], int] = lambda: 0):
+        self.planner, self.task = planner, task
+        self.cube_pose, self.reset_cubes, self.arm_q = cube_pose, reset_cubes, arm_q
+        self.tower_height = tower_height
+        self.order = order or self._default_order()
+        self.state = AutopilotState((np.asarray(start_pose[0], float), np.asarray(start_pose[1], float)))
+        self.intents: list[Intent] = []
+        self.towers = 0
+        self._steps: list[_Step] = []
+        self._step: _Step | None = None
+        self._step_started = 0.0
+        self._from: tuple[np.ndarray, np.ndarray] | None = None
+        self._grip_from = 0.0
+        self._duration = 0.0
+        self._engaged_at: float | None = None
+        self.gave_up = 0  # moves that never arrived
+        self.misses: list[tuple[float, float, float]] = []  # (t, metres, degrees) short when given up
+        self._level = 0  # the next cube's place in the tower
+        self.unplanned = 0  # cubes skipped: no path the arm could follow
+
+    def _default_order(self) -> list[str]:
+        # Nearest the target first, so the farthest (hardest) cube goes on top, last.
+        tx, ty = self.task.target.xy
+        return sorted((c.name for c in self.task.cubes),
+                      key=lambda n: np.hypot(*(np.array(self._layout(n).xy) - (tx, ty))))
+
+    def _layout(self, name: str):
+        return next(c for c in self.task.cubes if c.name == name)
+
+    # --- planning a tower -------------------------------------------------------------------------
+    def _plan_next(self) -> None:
+        """The steps for the next cube, planned from where it and the arm are now; after the
+        last cube, the tower."""
+        task, size = self.task, self.task.cube_size
+        if self._level == len(self.order):
+            self._level = 0
+            self._steps += [_Step("wait", seconds=1.0), _Step("mark", mark="tower"),
+                            _Step("reset"), _Step("wait", seconds=0.5)]
+            return
+        level, name = self._level, self.order[self._level]
+        self._level += 1
+        pos, orn = self.cube_pose(name)
+        place = np.array([*task.target.xy, task.table.top_z + size / 2 + level * size + RELEASE_GAP_M])
+        plan = self.planner.plan(self.arm_q(), pos, _yaw_of(orn), place, CLEARANCE_M)
+        if plan is None:
+            self.unplanned += 1  # nothing the arm can follow: skip this cube, as a person might
+            return
+        way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
+        self._steps += [
+            _Step("move", way["above cube"]),
+            _Step("move", way["grasp"]),
+            _Step("grip", grip=1.0, seconds=GRIP_CLOSE_S),
+            _Step("wait", seconds=0.2),
+            _Step("mark", mark="pick", cube=name),
+            _Step("move", way["lift"]),
+            _Step("move", way["over tower"]),
+            _Step("move", way["release"]),
+            _Step("grip", grip=0.0, seconds=GRIP_OPEN_S),
+            _Step("wait", seconds=0.3),
+            _Step("mark", mark="place", cube=name),
+            _Step("move", way["retreat"]),
+        ]
+
+    # --- running ------------------------------------------------------------------------------------
+    def update(self, t: float, tcp: tuple[np.ndarray, np.ndarray], *, allowed: bool = True,
+               bound: bool = True) -> AutopilotState:
+        """Where the hand is at time t, given where the TCP is now.
+
+        `allowed`: the pipeline may be driven (the window's engage gate is open, no E-stop);
+        `bound`: its clutch holds the hand. While not allowed, or once the pipeline has let go,
+        the autopilot waits with its hand on the TCP and starts afresh from the tower as it is.
+        """
+        if not allowed or (not bound and self._engaged_at is not None and t - self._engaged_at > BIND_GRACE_S):
+            self._wait_on(tcp)
+            return self.state
+        if self._engaged_at is None:
+            # The first sample binds the clutch with the hand exactly on the TCP: from then on
+            # hand pose and TCP target are the same thing.
+            self._wait_on(tcp)
+            self._engaged_at = t
+            return self.state
+        self.state.engage = True
+        while True:
+            if self._step is None:
+                if not self._steps:
+                    self._plan_next()
+                    if not self._steps:
+                        return self.state  # nothing plannable now: try again next sample
+                self._begin(self._steps.pop(0), t)
+            if not self._advance(t, tcp):
+                return self.state
+            self._step = None
+
+    def _wait_on(self, tcp) -> None:
+        if self._engaged_at is not None or self._step is not None or self._steps:
+            self._steps, self._step, self._engaged_at = [], None, None
+            self._level = min(self.tower_height(), len(self.order))
+        self.state = AutopilotState((np.asarray(tcp[0], float), np.asarray(tcp[1], float)), self.state.grip, False)
+
+    def _begin(self, step: _Step, t: float) -> None:
+        self._step, self._step_started = step, t
+        self._from = (self.state.hand[0].copy(), self.state.hand[1].copy())
+        self._grip_from = self.state.grip
+        if step.kind == "move":
+            dist = float(np.linalg.norm(step.pose[0] - self._from[0]))
+            turn = angle_between(self._from[1], step.pose[1])
+            self._duration = max(dist / HAND_SPEED, turn / TURN_SPEED, 0.3)
+
+    def _advance(self, t: float, tcp) -> bool:
+        """Play the current step at time t; True once it is over."""
+        step, elapsed = self._step, t - self._step_started
+        if step.kind == "move":
+            s = _min_jerk(elapsed / self._duration)
+            self.state.hand = (self._from[0] + s * (step.pose[0] - self._from[0]), _slerp(self._from[1], step.pose[1], s))
+            if elapsed < self._duration:
+                return False
+            arrived = (np.linalg.norm(np.asarray(tcp[0]) - step.pose[0]) < ARRIVED_M
+                       and angle_between(np.asarray(tcp[1]), step.pose[1]) < ARRIVED_RAD)
+            if arrived:
+                return True
+            if elapsed > self._duration + PATIENCE_S:
+                self.gave_up += 1
+                self.misses.append((t, float(np.linalg.norm(np.asarray(tcp[0]) - step.pose[0])),
+                                    float(np.degrees(angle_between(np.asarray(tcp[1]), step.pose[1])))))
+                return True
+            return False
+        if step.kind == "grip":
+            s = min(elapsed / step.seconds, 1.0)
+            self.state.grip = self._grip_from + s * (step.grip - self._grip_from)
+            return s >= 1.0
+        if step.kind == "wait":
+            return elapsed >= step.seconds
+        if step.kind == "mark":
+            self.intents.append(Intent(step.mark, t, step.cube))
+            if step.mark == "tower":
+                self.towers += 1
+            return True
+        if step.kind == "reset":
+            self.reset_cubes()
+            self.intents.append(Intent("reset", t))
+            return True
+        raise ValueError(f"unknown autopilot step {step.kind!r}")
+
+
+def _yaw_of(orientation) -> float:
+    m = quat_to_matrix(np.asarray(orientation, float))
+    return float(np.arctan2(m[1, 0], m[0, 0]))
+
+

@@ -1,0 +1,130 @@
+"""The autopilot's headless run: the pipeline, the task's physics and the detector in simulated
+time, as fast as the machine goes (or capped at `speed` × real time).
+
+One thread does everything in order each 2 ms cycle — sample, pipeline step, physics, detector —
+so a run is deterministic and its speed is only the machine's.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
+from telesim_gui.core.motion.sample import PoseSample
+from telesim_gui.core.task.autopilot import Intent, TowerAutopilot
+from telesim_gui.core.task.detector import TaskEvent
+from telesim_gui.core.task.grasp_plan import GraspPlanner
+from telesim_gui.core.task.task_twin import TaskTwin
+from telesim_gui.core.twin.kinematics import ArmKinematics
+from telesim_gui.core.twin.world import TwinWorld
+
+SAMPLE_HZ = 90.0  # the autopilot speaks as a VR tracker does
+
+
+@dataclass
+class AutopilotRun:
+    simulated_s: float = 0.0
+    wall_s: float = 0.0
+    detected: list[TaskEvent] = field(default_factory=list)
+    intended: list[Intent] = field(default_factory=list)
+    towers: int = 0
+    gave_up: int = 0
+    holds: int = 0
+    misses: list = field(default_factory=list)
+    unplanned: int = 0
+
+    @property
+    def speedup(self) -> float:
+        return self.simulated_s / self.wall_s if self.wall_s else float("nan")
+
+
+def build_autopilot(loaded: LoadedProfile, task: TaskTwin, start_pose, reset: Callable[[], None],
+                    arm_q: Callable) -> tuple[TowerAutopilot, TwinWorld]:
+    """An autopilot planning on a twin world of its own (the pipeline's is reset every cycle)."""
+    world = TwinWorld(loaded.profile, loaded.urdf_path)
+    planner = GraspPlanner(ArmKinematics(world), loaded.profile.model.base.xyz[:2])
+    pilot = TowerAutopilot(planner, loaded.profile.task, start_pose, task.cube_pose, reset, arm_q,
+                           tower_height=lambda: len(task.detector.tower))
+    return pilot, world
+
+
+def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None = None,
+                 on_event: Callable[[TaskEvent], None] | None = None,
+                 on_intent: Callable[[Intent], None] | None = None,
+                 should_stop: Callable[[], bool] = lambda: False) -> AutopilotRun:
+    """Run the autopilot for `seconds` of simulated time. `speed`: at most this × real time
+    (None: as fast as possible). Events and intents are handed over as they happen."""
+    pipeline = MotionPipeline(loaded, PipelineSettings())
+    task = TaskTwin(loaded)
+    run = AutopilotRun()
+    pilot, world = build_autopilot(loaded, task, pipeline.kin.tcp_pose(pipeline.kin.home), task.reset_now,
+                                   lambda: pipeline.q)
+    period = 1.0 / pipeline.settings.rate_hz
+    every = max(int(round(pipeline.settings.rate_hz / SAMPLE_HZ)), 1)
+    sample = None
+    seen_intents, seen_events = 0, 0
+    wall0 = time.perf_counter()
+    try:
+        for k in range(int(seconds * pipeline.settings.rate_hz)):
+            t = k * period
+            if k % every == 0:
+                state = pilot.update(t, task.tcp_pose(), bound=pipeline.clutch.engaged)
+                sample = PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
+                                    grip=state.grip, engage=state.engage, frame="robot", received=t)
+            cmd = pipeline.step(sample, t)
+            task.follow(cmd)
+            seen_events = _hand_over(task, seen_events, run.detected, on_event)
+            for intent in pilot.intents[seen_intents:]:
+                run.intended.append(intent)
+                if on_intent:
+                    on_intent(intent)
+            seen_intents = len(pilot.intents)
+            if speed and k % 50 == 0:
+                ahead = t / speed - (time.perf_counter() - wall0)
+                if ahead > 0:
+                    time.sleep(ahead)
+            if k % 500 == 0 and should_stop():
+                break
+        run.simulated_s = t + period if seconds > 0 else 0.0
+    finally:
+        run.wall_s = time.perf_counter() - wall0
+        run.towers, run.gave_up, run.holds = pilot.towers, pilot.gave_up, pipeline.counters.holds
+        run.misses = list(pilot.misses)
+        run.unplanned = pilot.unplanned
+        task.close()
+        world.close()
+        pipeline.close()
+    return run
+
+
+def _hand_over(task: TaskTwin, seen: int, into: list, on_event) -> int:
+    count, events = task.events_since(seen)
+    for event in events:
+        into.append(event)
+        if on_event:
+            on_event(event)
+    return count
+
+
+def compare(run: AutopilotRun) -> list[str]:
+    """Where the detected events differ from what the autopilot meant to do (empty: they agree).
+    Compared in order by kind and cube, over pick, place and tower."""
+    kinds = ("pick", "place", "tower")
+    meant = [(i.kind, i.cube) for i in run.intended if i.kind in kinds]
+    seen = [(e.kind, e.cube) for e in run.detected if e.kind in kinds]
+    problems = []
+    for n, (a, b) in enumerate(zip(meant, seen, strict=False)):
+        if a != b:
+            problems.append(f"event {n + 1}: the autopilot did {a[0]} {a[1]}".rstrip() + f", the twin saw {b[0]} {b[1]}".rstrip())
+            break
+    # An action in flight at the end (picked, not yet judged) may lack its detection: allow one.
+    if len(seen) < len(meant) - 1 or len(seen) > len(meant):
+        problems.append(f"{len(meant)} scripted events, {len(seen)} detected")
+    others = [e for e in run.detected if e.kind not in kinds]
+    problems += [f"the twin saw a {e.kind} at {e.t:.1f} s{(' of ' + e.cube) if e.cube else ''}" for e in others]
+    return problems
+
+
