@@ -46,6 +46,18 @@ def _parser() -> argparse.ArgumentParser:
     bench_gui.add_argument("--seconds", type=float, default=20.0)
     bench_gui.add_argument("--script", default="figure8", help="built-in script driving the pipeline")
     bench_gui.add_argument("--json", action="store_true")
+    from telesim_gui.core.study.analysis import command as analyze_command
+    from telesim_gui.core.task import autopilot_command
+
+    autopilot_command.add_arguments(sub.add_parser(
+        "autopilot", help="a simulated study session: a scripted operator builds towers, headless"))
+    analyze_command.add_arguments(sub.add_parser(
+        "analyze", help="the study's tables and figures (Table I, towers, SEQ, Wilcoxon) from its CSV files"))
+    export = sub.add_parser("export", help="write events.csv, sessions.csv, questionnaire.csv from a study journal")
+    export.add_argument("study", type=Path, metavar="STUDY_DIR", help="the study folder (holds journal.sqlite)")
+    export.add_argument("--out", type=Path, metavar="DIR", help="where to write (default: the study folder)")
+    export.add_argument("--source", dest="export_source", choices=("manual", "auto", "any"), default="manual",
+                        help="whose events sessions.csv counts (events.csv always has both)")
     robot = sub.add_parser("robot", help="check or create a robot profile")
     robot_sub = robot.add_subparsers(dest="robot_command", required=True)
     check = robot_sub.add_parser("check", help="validate a profile and report what the arm can reach")
@@ -232,6 +244,24 @@ def cmd_bench_gui(args) -> int:
     return EXIT_OK
 
 
+def cmd_export(args) -> int:
+    from telesim_gui.core.study.export_journal import export_from_journal
+    from telesim_gui.core.study.journal import FILENAME, JournalUnreadable, StudyJournal
+
+    if not (args.study / FILENAME).is_file():
+        return _bad([f"{args.study}: no study journal here (journal.sqlite)"])
+    try:
+        with StudyJournal.open(args.study) as journal:
+            written = export_from_journal(journal, args.out or args.study, args.export_source)
+    except JournalUnreadable as exc:
+        return _bad([str(exc)])
+    except OSError as exc:
+        return _bad([f"{exc.filename or args.out}: cannot be written ({exc.strerror})"])
+    for path in written:
+        print(f"wrote {path}")
+    return EXIT_OK
+
+
 def cmd_gui(args) -> int:
     from telesim_gui.ui.app import run_gui
 
@@ -249,6 +279,16 @@ def main(argv: list[str] | None = None) -> int:
             return cmd_bench(args)
         if args.command == "bench-gui":
             return cmd_bench_gui(args)
+        if args.command == "autopilot":
+            from telesim_gui.core.task import autopilot_command
+
+            return autopilot_command.run(args)
+        if args.command == "analyze":
+            from telesim_gui.core.study.analysis import command as analyze_command
+
+            return analyze_command.run(args)
+        if args.command == "export":
+            return cmd_export(args)
         if args.command == "robot":
             return cmd_robot_check(args) if args.robot_command == "check" else cmd_robot_new(args)
         return cmd_gui(args)

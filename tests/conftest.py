@@ -18,6 +18,7 @@ def user_dirs(tmp_path_factory, monkeypatch):
     base = tmp_path_factory.mktemp("user")
     monkeypatch.setenv("TELESIM_CONFIG_DIR", str(base / "config"))
     monkeypatch.setenv("TELESIM_CACHE_DIR", str(base / "cache"))
+    monkeypatch.setenv("TELESIM_DATA_DIR", str(base / "data"))
     return base
 
 

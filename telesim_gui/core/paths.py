@@ -41,6 +41,13 @@ def user_robots_dir() -> Path:
     return user_config_dir() / "robots"
 
 
+def user_studies_dir() -> Path:
+    """Where study journals and exports live by default; TELESIM_DATA_DIR overrides it."""
+    override = os.environ.get("TELESIM_DATA_DIR")
+    base = Path(override) if override else Path(platformdirs.user_data_dir(APP_NAME))
+    return base / "studies"
+
+
 def user_cache_dir() -> Path:
     override = os.environ.get("TELESIM_CACHE_DIR")
     return Path(override) if override else Path(platformdirs.user_cache_dir(APP_NAME))

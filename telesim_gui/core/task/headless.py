@@ -54,9 +54,11 @@ def build_autopilot(loaded: LoadedProfile, task: TaskTwin, start_pose, reset: Ca
 def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None = None,
                  on_event: Callable[[TaskEvent], None] | None = None,
                  on_intent: Callable[[Intent], None] | None = None,
+                 on_time: Callable[[float], None] | None = None,
                  should_stop: Callable[[], bool] = lambda: False) -> AutopilotRun:
     """Run the autopilot for `seconds` of simulated time. `speed`: at most this × real time
-    (None: as fast as possible). Events and intents are handed over as they happen."""
+    (None: as fast as possible). Events and intents are handed over as they happen; `on_time(t)`
+    is told the simulated time every 10 ms (a study session's clock follows it)."""
     pipeline = MotionPipeline(loaded, PipelineSettings())
     task = TaskTwin(loaded)
     run = AutopilotRun()
@@ -70,6 +72,8 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
     try:
         for k in range(int(seconds * pipeline.settings.rate_hz)):
             t = k * period
+            if on_time is not None and k % 5 == 0:
+                on_time(t)
             if k % every == 0:
                 state = pilot.update(t, task.tcp_pose(), bound=pipeline.clutch.engaged)
                 sample = PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
@@ -120,8 +124,9 @@ def compare(run: AutopilotRun) -> list[str]:
         if a != b:
             problems.append(f"event {n + 1}: the autopilot did {a[0]} {a[1]}".rstrip() + f", the twin saw {b[0]} {b[1]}".rstrip())
             break
-    # An action in flight at the end (picked, not yet judged) may lack its detection: allow one.
-    if len(seen) < len(meant) - 1 or len(seen) > len(meant):
+    # At the end one action may be half-recorded: detected but not yet marked by the autopilot
+    # (it marks a place after its pause), or marked but not yet judged (a cube still settling).
+    if abs(len(seen) - len(meant)) > 1:
         problems.append(f"{len(meant)} scripted events, {len(seen)} detected")
     others = [e for e in run.detected if e.kind not in kinds]
     problems += [f"the twin saw a {e.kind} at {e.t:.1f} s{(' of ' + e.cube) if e.cube else ''}" for e in others]

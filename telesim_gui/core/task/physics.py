@@ -45,8 +45,9 @@ class TaskPhysics:
         self.scene = TaskScene(self.cid, loaded.profile)
         self.cubes = self.scene.cube_bodies()
         for body in self.cubes.values():
-            # A still cube must wake when the hand's static bodies are moved into it.
-            p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
+            # A still cube must wake when the hand's static bodies are moved into it; and without
+            # friction anchors a resting cube creeps ~14 µm/s (measured), 8 mm over a task phase.
+            p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, frictionAnchor=1,
                              rollingFriction=1e-4, spinningFriction=1e-4, physicsClientId=self.cid)
         with quiet():  # meshes PyBullet cannot reload warn per shape; they are left out
             self.hand = HandBodies(self.kin, self.cid)

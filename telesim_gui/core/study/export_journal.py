@@ -1,0 +1,30 @@
+"""From a study journal to the study files: per study in OUT/, per session in OUT/sessions/ID/.
+
+Used by `telesim-gui export`, the window's Export button and the autopilot. The journal stays the
+record; these files are views of it, written anew (atomically) each time.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from telesim_gui.core.study.exports import export_study
+from telesim_gui.core.study.journal import StudyJournal
+
+
+def export_from_journal(journal: StudyJournal, out_dir: Path, source: str = "manual",
+                        session_ids: list[str] | None = None) -> list[Path]:
+    """Write the whole study's three files, then each session's; returns every path written."""
+    out_dir = Path(out_dir)
+    events = journal.events()
+    runs = journal.phase_runs()
+    answers = journal.answers()
+    written = export_study(out_dir, events, runs, answers, source)
+    sessions = {s.session_id: s for s in journal.sessions()}
+    for session_id in session_ids or list(sessions):
+        participant = sessions[session_id].participant_id
+        written += export_study(out_dir / "sessions" / session_id,
+                                [e for e in events if e.session_id == session_id],
+                                [r for r in runs if r.session_id == session_id],
+                                [a for a in answers if a.participant_id == participant], source)
+    return written
