@@ -39,17 +39,19 @@ def _sub_model(model: type[BaseModel] | None, key) -> type[BaseModel] | None:
     return None
 
 
-def _field_path(loc: tuple, raw) -> tuple[str, type[BaseModel] | None]:
-    """('arm', 'joints', 2, 'lower') → 'arm.joints[2] (elbow_joint).lower', and the parent model."""
-    text, node, model = "", raw, RobotProfile
+def _field_path(loc: tuple, raw, root: type[BaseModel] = RobotProfile) -> tuple[str, type[BaseModel] | None]:
+    """('arm', 'joints', 2, 'lower') → 'arm.joints[2] (elbow_joint).lower', and the parent model.
+    A list item is named by its `name` (or `id`) so a person finds it without counting."""
+    text, node, model = "", raw, root
     parent_model = None
     for key in loc:
         parent_model = model
         if isinstance(key, int):
             text += f"[{key}]"
             node = node[key] if isinstance(node, list) and key < len(node) else None
-            if isinstance(node, dict) and isinstance(node.get("name"), str):
-                text += f" ({node['name']})"
+            label = node.get("name", node.get("id")) if isinstance(node, dict) else None
+            if isinstance(label, str):
+                text += f" ({label})"
         else:
             text += f".{key}" if text else str(key)
             node = node.get(key) if isinstance(node, dict) else None
@@ -73,13 +75,15 @@ def _message(err: dict, parent_model: type[BaseModel] | None, loc: tuple) -> str
     return msg
 
 
-def problems_from_validation(exc: ValidationError, raw, file: str) -> list[Problem]:
+def problems_from_validation(exc: ValidationError, raw, file: str,
+                             root: type[BaseModel] = RobotProfile) -> list[Problem]:
+    """One Problem per validation error of `raw` (loaded into `root`), in file order."""
     problems = []
     for err in exc.errors():
         loc = tuple(err["loc"])
         # pydantic reports tuple members by position; drop its internal union tags.
         loc = tuple(k for k in loc if not (isinstance(k, str) and k.startswith("function-")))
-        field, parent_model = _field_path(loc, raw)
+        field, parent_model = _field_path(loc, raw, root)
         problems.append(Problem(file, field, _message(err, parent_model, loc)))
     return problems
 

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from telesim_gui.core import paths
-from telesim_gui.core.config.loader import _message, _sub_model
+from telesim_gui.core.config.loader import problems_from_validation
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
 from telesim_gui.core.config.registry import list_profiles, looks_like_path
 from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
@@ -65,33 +65,8 @@ def resolve_protocol(ref: str | Path) -> Path:
     raise ProtocolInvalid([Problem(ref, "", f"no study protocol of that name (known: {known})")])
 
 
-def _field_path(loc: tuple, raw) -> tuple[str, type[BaseModel] | None]:
-    """('conditions', 1, 'robot') → 'conditions[1] (UR3).robot', and the model holding the last key."""
-    text, node, model = "", raw, Protocol
-    parent_model: type[BaseModel] | None = None
-    for key in loc:
-        parent_model = model
-        if isinstance(key, int):
-            text += f"[{key}]"
-            node = node[key] if isinstance(node, list) and key < len(node) else None
-            label = node.get("name", node.get("id")) if isinstance(node, dict) else None
-            if isinstance(label, str):
-                text += f" ({label})"
-        else:
-            text += f".{key}" if text else str(key)
-            node = node.get(key) if isinstance(node, dict) else None
-            model = _sub_model(model, key) if model is not None else None
-    return text, parent_model
-
-
 def _problems(exc: ValidationError, raw, file: str) -> list[Problem]:
-    problems = []
-    for err in exc.errors():
-        # Drop pydantic's internal tags (union members, validators) from the location.
-        loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and k.startswith("function-")))
-        field, parent_model = _field_path(loc, raw)
-        problems.append(Problem(file, field, _message(err, parent_model, loc)))
-    return problems
+    return problems_from_validation(exc, raw, file, root=Protocol)
 
 
 def _robot_problems(protocol: Protocol, folder: Path, file: str) -> list[Problem]:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesim_gui.core.task.grasp_plan import GraspPlanner
-from telesim_gui.core.twin.transforms import angle_between, quat_to_matrix
+from telesim_gui.core.twin.transforms import angle_between, quat_slerp, quat_to_matrix
 
 HAND_SPEED = 0.25  # m/s: a careful operator's pace
 TURN_SPEED = 1.2  # rad/s
@@ -50,17 +50,6 @@ class _Step:
 def _min_jerk(s: float) -> float:
     s = min(max(s, 0.0), 1.0)
     return s * s * s * (10 - 15 * s + 6 * s * s)
-
-
-def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
-    dot = float(np.dot(a, b))
-    if dot < 0:
-        b, dot = -b, -dot
-    if dot > 0.9995:
-        q = a + s * (b - a)
-        return q / np.linalg.norm(q)
-    theta = np.arccos(dot)
-    return (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
 
 
 @dataclass
@@ -191,7 +180,7 @@ class TowerAutopilot:
         step, elapsed = self._step, t - self._step_started
         if step.kind == "move":
             s = _min_jerk(elapsed / self._duration)
-            self.state.hand = (self._from[0] + s * (step.pose[0] - self._from[0]), _slerp(self._from[1], step.pose[1], s))
+            self.state.hand = (self._from[0] + s * (step.pose[0] - self._from[0]), quat_slerp(self._from[1], step.pose[1], s))
             if elapsed < self._duration:
                 return False
             arrived = (np.linalg.norm(np.asarray(tcp[0]) - step.pose[0]) < ARRIVED_M

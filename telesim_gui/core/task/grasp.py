@@ -17,6 +17,7 @@ from telesim_gui.core.twin.bullet import p
 CONTACT_M = 0.003  # a finger this close to a cube touches it
 MIN_CLOSING = 0.03  # of the gripper's span: an open gripper never holds
 RELEASE_OPENING = 0.04  # of the span: opening this much past the pinch lets go
+SWEEP_STEP = 0.05  # of the span: a fast closing is checked this finely
 
 
 class GraspAssist:
@@ -47,7 +48,8 @@ class GraspAssist:
         """Once per physics step, after the hand has moved and before the world steps."""
         ratio = self._ratio(gripper_command)
         # Only fingers that are closing can take a cube: a shut gripper lowered onto one cannot.
-        closing = ratio > self._last_ratio + 1e-9
+        previous = self._last_ratio
+        closing = ratio > previous + 1e-9
         self._last_ratio = ratio
         self._finish_separating()
         if self.held is not None:
@@ -57,9 +59,24 @@ class GraspAssist:
                 self._carry()
             return
         if ratio >= MIN_CLOSING and closing:
+            self._close_from(previous, ratio)
+
+    def _close_from(self, previous: float, ratio: float) -> None:
+        """Did the fingers meet a cube on their way from `previous` to `ratio`? A trigger or a key
+        shuts the gripper within a step or two: the fingers of a fully shut T42 curl past a 5 cm
+        cube, so the closing in between is swept (in SWEEP_STEP steps) as the real fingers would."""
+        hand, q = self.physics.hand, self.physics.arm_q
+        n = max(int(np.ceil((ratio - previous) / SWEEP_STEP)), 1)
+        for i in range(1, n + 1):
+            r = previous + (ratio - previous) * i / n
+            if i < n:
+                hand.follow(q, self._min + r * self._span)
             name = self._pinched()
             if name is not None:
-                self._take(name, ratio)
+                self._take(name, r)
+                break
+        if i < n:
+            hand.follow(q, self._min + ratio * self._span)  # where the fingers are commanded to be
 
     # --- taking and carrying -----------------------------------------------------------------
     def _pinched(self) -> str | None:

@@ -27,6 +27,7 @@ from telesim_gui.core.twin.transforms import (
     quat_about_z,
     quat_from_matrix,
     quat_multiply,
+    quat_slerp,
     quat_to_matrix,
 )
 
@@ -73,17 +74,6 @@ def _frame(approach: np.ndarray, closing: np.ndarray, axis: int) -> np.ndarray:
     return np.column_stack([x, y, z])
 
 
-def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
-    dot = float(np.dot(a, b))
-    if dot < 0:
-        b, dot = -b, -dot
-    if dot > 0.9995:
-        q = a + s * (b - a)
-        return q / np.linalg.norm(q)
-    theta = np.arccos(dot)
-    return (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
-
-
 class GraspPlanner:
     def __init__(self, kin: ArmKinematics, base_xy=(0.0, 0.0)):
         self.kin = kin
@@ -122,7 +112,7 @@ class GraspPlanner:
         n = int(max(np.linalg.norm(p1 - p0) / PATH_STEP_M, angle_between(q0, q1) / PATH_STEP_RAD, 1))
         for i in range(1, n + 1):
             s = i / n
-            q = self._solve(p0 + s * (p1 - p0), _slerp(q0, q1, s), q)
+            q = self._solve(p0 + s * (p1 - p0), quat_slerp(q0, q1, s), q)
             if q is None:
                 return None
         return q

@@ -78,6 +78,11 @@ class TaskPhysics:
             self.step()
         return due
 
+    @property
+    def arm_q(self) -> np.ndarray:
+        """The arm as the last advance() set it."""
+        return self._q
+
     def step(self) -> None:
         self.hand.follow(self._q, self._gripper)
         self.grasp.update(self._gripper)

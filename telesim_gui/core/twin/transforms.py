@@ -78,3 +78,16 @@ def quat_from_matrix(m) -> np.ndarray:
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
     q = np.array(q)
     return q / np.linalg.norm(q)
+
+
+def quat_slerp(a, b, s: float) -> np.ndarray:
+    """The rotation a fraction s of the way from a to b, along the shorter arc."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    dot = float(np.dot(a, b))
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:  # nearly equal: the sine below would divide by ~0
+        q = a + s * (b - a)
+        return q / np.linalg.norm(q)
+    theta = np.arccos(dot)
+    return (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
