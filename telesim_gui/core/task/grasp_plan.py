@@ -35,6 +35,7 @@ TILTS_DEG = (0.0, 10.0, 20.0, 30.0, 40.0)
 REACH_TOL_M = 0.002
 REACH_TOL_RAD = np.radians(2.0)
 FINGER_CLEARANCE_M = 0.012
+FINGERTIP_MAX_OF_CUBE = 0.6  # fingertips at most this far up the cube's side, or no pinch
 PATH_STEP_M = 0.03  # the straight moves are checked every 3 cm
 PATH_STEP_RAD = np.radians(6.0)
 
@@ -75,8 +76,10 @@ def _frame(approach: np.ndarray, closing: np.ndarray, axis: int) -> np.ndarray:
 
 
 class GraspPlanner:
-    def __init__(self, kin: ArmKinematics, base_xy=(0.0, 0.0)):
-        self.kin = kin
+    def __init__(self, kin: ArmKinematics, base_xy=(0.0, 0.0), collision=None):
+        """`collision`: a CollisionModel on the same world; with it, a path the safety filter
+        would hold (a link on the table, Baxter's elbow on its head) is refused in planning."""
+        self.kin, self.collision = kin, collision
         self.axis = closing_axis(kin)
         self.base_xy = np.asarray(base_xy, float)
         self.fingers = sorted(set().union(*finger_links(kin.world).values())) if kin.world.profile.gripper.joints else []
@@ -113,7 +116,7 @@ class GraspPlanner:
         for i in range(1, n + 1):
             s = i / n
             q = self._solve(p0 + s * (p1 - p0), quat_slerp(q0, q1, s), q)
-            if q is None:
+            if q is None or (self.collision is not None and not self.collision.check(q).safe):
                 return None
         return q
 
@@ -143,8 +146,10 @@ class GraspPlanner:
         q_grasp = self._solve(cube, grasp_q, q)
         if q_grasp is None:
             return None
-        lift = max(0.0, FINGER_CLEARANCE_M - self._fingertip_gap(q_grasp))
-        lift = min(lift, self.kin.world.profile.task.cube_size * 0.45)  # still pinching the cube
+        gap = self._fingertip_gap(q_grasp)
+        lift = max(0.0, FINGER_CLEARANCE_M - gap)
+        if gap + lift > FINGERTIP_MAX_OF_CUBE * self.kin.world.profile.task.cube_size:
+            return None  # fingers that clear the table would only brush the cube's top
         up = np.array([0.0, 0.0, 1.0])
         grasp = (cube + lift * up, grasp_q)
         above = (grasp[0] + clearance * up, grasp_q)
@@ -155,6 +160,8 @@ class GraspPlanner:
             path = [("above cube", *above), ("grasp", *grasp), ("lift", *above), ("over tower", *over),
                     ("release", *place), ("retreat", *over)]
             qq, prev = q, start
+            if self.collision is not None:
+                self.collision.invalidate()  # each try starts again from the arm as it is
             for _, position, orientation in path:
                 qq = self._follow(qq, prev, (position, orientation))
                 if qq is None:

@@ -12,12 +12,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from telesim_gui.core.config.registry import LoadedProfile
+from telesim_gui.core.model.srdf import disabled_pairs
 from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.sample import PoseSample
 from telesim_gui.core.task.autopilot import Intent, TowerAutopilot
 from telesim_gui.core.task.detector import TaskEvent
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.task.task_twin import TaskTwin
+from telesim_gui.core.twin.collision import CollisionModel
 from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 
@@ -45,7 +47,9 @@ def build_autopilot(loaded: LoadedProfile, task: TaskTwin, start_pose, reset: Ca
                     arm_q: Callable) -> tuple[TowerAutopilot, TwinWorld]:
     """An autopilot planning on a twin world of its own (the pipeline's is reset every cycle)."""
     world = TwinWorld(loaded.profile, loaded.urdf_path)
-    planner = GraspPlanner(ArmKinematics(world), loaded.profile.model.base.xyz[:2])
+    kin = ArmKinematics(world)
+    collision = CollisionModel(world, kin, disabled=disabled_pairs(loaded.profile, loaded.path.parent))
+    planner = GraspPlanner(kin, loaded.profile.model.base.xyz[:2], collision)
     pilot = TowerAutopilot(planner, loaded.profile.task, start_pose, task.cube_pose, reset, arm_q,
                            tower_height=lambda: len(task.detector.tower))
     return pilot, world
