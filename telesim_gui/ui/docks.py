@@ -7,7 +7,7 @@ fingers differ between robots), the docks themselves stay so the layout is remem
 from __future__ import annotations
 
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QDockWidget, QLabel
+from PySide6.QtWidgets import QDockWidget, QLabel, QScrollArea
 
 
 class Docks:
@@ -46,6 +46,20 @@ class Docks:
         self.window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
         dock.setVisible(False)
         self.docks["second"] = dock
+
+    def add_study(self, panel) -> None:
+        """The Study dock stays for the window's life: a study outlives profile switches (its
+        conditions open other robots), so its panel is not rebuilt with the others."""
+        dock = QDockWidget("Study", self.window)
+        dock.setObjectName("dock-study")
+        scroll = QScrollArea()  # the panel is taller than a laptop's dock column
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(panel)
+        dock.setWidget(scroll)
+        self.window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
+        self.window.tabifyDockWidget(self.docks["gripper"], dock)
+        self.docks["safety"].raise_()
+        self.docks["study"] = dock
 
     def attach(self, controller) -> None:
         self.detach()

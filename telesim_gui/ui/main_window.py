@@ -4,6 +4,9 @@ The window owns no teleoperation state: the pipeline's own process does (TeleopC
 handle on it; in the window's process the pipeline would share one interpreter lock with Qt).
 The window posts commands, trips the E-stop, and mirrors what the process publishes (the latest
 command, the status) into the twin view and the status bar on timers.
+
+Study mode (ui/study/) lives in its own dock: the window hands it the twin's detections on every
+poll, resets the cubes for it, and opens the robot and source each condition names.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui.docks import Docks
 from telesim_gui.ui.estop_button import EStopButton
 from telesim_gui.ui.problems_view import ProblemsView
+from telesim_gui.ui.study.window_link import WindowStudy
 from telesim_gui.ui.twin_view import TwinView
 from telesim_gui.ui.virtual_keys import HELP, handle_key
 
@@ -37,13 +41,17 @@ FEED_MS = 16  # how often the twin view's state follows the pipeline (the render
 
 
 class MainWindow(QMainWindow):
-    def __init__(self, robot: str | None = None, renderer: str = "auto", *, remember: bool = True):
-        """`remember`: read and write the user's settings file (tests pass False)."""
+    def __init__(self, robot: str | None = None, renderer: str = "auto", *, remember: bool = True,
+                 offer_recovery: bool | None = None):
+        """`remember`: read and write the user's settings file (tests pass False).
+        `offer_recovery`: once shown, offer the default study's interrupted sessions (default:
+        as `remember`; see offer_study_recovery)."""
         super().__init__()
         self.setWindowTitle("TELESIM-GUI")
         self.resize(1280, 800)
         self.prefer_renderer = renderer
         self.remember = remember
+        self.offer_recovery = remember if offer_recovery is None else offer_recovery
         self.settings, settings_problem = AppSettings.load() if remember else (AppSettings(), None)
         self.session: TwinSession | None = None
         self.controller: TeleopClient | None = None
@@ -76,6 +84,7 @@ class MainWindow(QMainWindow):
         self.second_view = TwinView()
         self.second_view.setObjectName("second-view")
         self.docks.add_second_view(self.second_view)
+        self._build_study()
         self._restore_layout()
         self.open_profile(robot or self.settings.last_profile or DEFAULT_PROFILE)
         if settings_problem:
@@ -139,6 +148,10 @@ class MainWindow(QMainWindow):
                                                tip="Show the bird's-eye view beside the main one")
         bar.addAction(self.second_view_action)
 
+    def _build_study(self) -> None:
+        self.study_link = WindowStudy(self)
+        self.study, self.study_panel = self.study_link.mode, self.study_link.panel
+
     def _build_status_bar(self) -> None:
         self.robot_label = QLabel()
         self.state_label = QLabel()
@@ -194,6 +207,7 @@ class MainWindow(QMainWindow):
             self.toggle_second_view(True)
         self.engage_action.setChecked(False)
         self.estop_button.show_latched(False)
+        self.study_panel.show_autopilot(False)  # a new pipeline starts on the virtual controller
         self._last_fed = None
         self._feed_timer.start()
         self._wait_ready()
@@ -235,6 +249,7 @@ class MainWindow(QMainWindow):
         if self.controller is None or self.session is None:
             return
         self.controller.poll()
+        self.study.take_auto_events(self.controller)  # every poll, so none is kept for a later phase
         cmd = self.controller.latest.get()
         if cmd is None or cmd is self._last_fed:
             return
@@ -294,6 +309,10 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Origin re-centred on the gripper: engage again", 3000)
 
     def reset_cubes(self) -> None:
+        """R: the cubes back on the triangle, logged as a reset while a study phase runs."""
+        self.study_panel.reset_cubes()  # logs, then calls _reset_twin_cubes
+
+    def _reset_twin_cubes(self) -> None:
         if self.controller is not None:
             self.controller.reset_cubes()  # the task's physics holds the cubes; the view follows
             self.statusBar().showMessage("Cubes reset", 2000)
@@ -308,6 +327,16 @@ class MainWindow(QMainWindow):
         self.controller.set_engaged(False)
         self.controller.post(GoHome())
         self.statusBar().showMessage("Driving home", 2000)
+
+    # --- study mode (ui/study/window_link.py) ------------------------------------------------------
+    def set_autopilot(self, on: bool) -> bool:
+        return self.study_link.set_autopilot(on)
+
+    def offer_study_recovery(self):
+        """Offer the default study's interrupted sessions (resume or close; nothing is lost).
+        Called once after the window is shown, unless offer_recovery is False; returns the
+        dialog (not modal) or None when there is nothing to offer."""
+        return self.study_panel.setup.offer_recovery()
 
     def _show_limits(self, profile) -> None:
         """Planes and workspace edited live appear in the twin view at once."""
@@ -366,6 +395,8 @@ class MainWindow(QMainWindow):
             self._sized = True
             if not self.settings.window_state:  # a remembered layout wins
                 QTimer.singleShot(0, self.docks.apply_default_sizes)
+            if self.offer_recovery:
+                QTimer.singleShot(0, self.offer_study_recovery)
 
     def keyPressEvent(self, event) -> None:
         if self.controller is not None and handle_key(self.controller.virtual, event.key()):
@@ -408,6 +439,8 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event) -> None:
         self._status_timer.stop()
+        self.study_panel.timer.stop()
+        self.study.shut_down()  # a running phase pauses; the next start offers to resume it
         if self.remember:
             self.settings.window_geometry = base64.b64encode(bytes(self.saveGeometry())).decode()
             self.settings.window_state = base64.b64encode(bytes(self.saveState())).decode()

@@ -20,6 +20,9 @@ from telesim_gui.core.twin.transforms import angle_between, quat_slerp, quat_to_
 
 HAND_SPEED = 0.25  # m/s: a careful operator's pace
 TURN_SPEED = 1.2  # rad/s
+HAND_ACCEL = 0.5  # m/s², peak
+TURN_ACCEL = 2.0  # rad/s², peak
+MIN_JERK_PEAK = 5.77  # peak acceleration of a minimum-jerk move, × distance / duration²
 ARRIVED_M = 0.007
 ARRIVED_RAD = np.radians(3.0)
 PATIENCE_S = 2.0  # a move that has not arrived by then is given up on
@@ -86,6 +89,7 @@ class TowerAutopilot:
         self.misses: list[tuple[float, float, float]] = []  # (t, metres, degrees) short when given up
         self._level = 0  # the next cube's place in the tower
         self.unplanned = 0  # cubes skipped: no path the arm could follow
+        self._skipped = False
 
     def _default_order(self) -> list[str]:
         # Nearest the target first, so the farthest (hardest) cube goes on top, last.
@@ -103,8 +107,10 @@ class TowerAutopilot:
         task, size = self.task, self.task.cube_size
         if self._level == len(self.order):
             self._level = 0
-            self._steps += [_Step("wait", seconds=1.0), _Step("mark", mark="tower"),
-                            _Step("reset"), _Step("wait", seconds=0.5)]
+            # A tower with a cube left out is no tower: the cubes are put back all the same.
+            mark = [] if self._skipped else [_Step("mark", mark="tower")]
+            self._skipped = False
+            self._steps += [_Step("wait", seconds=1.0), *mark, _Step("reset"), _Step("wait", seconds=0.5)]
             return
         level, name = self._level, self.order[self._level]
         self._level += 1
@@ -113,6 +119,7 @@ class TowerAutopilot:
         plan = self.planner.plan(self.arm_q(), pos, _yaw_of(orn), place, CLEARANCE_M)
         if plan is None:
             self.unplanned += 1  # nothing the arm can follow: skip this cube, as a person might
+            self._skipped = True
             return
         way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
         self._steps += [
@@ -173,7 +180,11 @@ class TowerAutopilot:
         if step.kind == "move":
             dist = float(np.linalg.norm(step.pose[0] - self._from[0]))
             turn = angle_between(self._from[1], step.pose[1])
-            self._duration = max(dist / HAND_SPEED, turn / TURN_SPEED, 0.3)
+            # A minimum-jerk move peaks at 5.77·d/T² of acceleration: short moves done in a fixed
+            # minimum time asked Baxter's shoulder for more than its caps, and the TCP sagged 3 cm
+            # below a straight descent onto the tower while the arm caught up.
+            self._duration = max(dist / HAND_SPEED, turn / TURN_SPEED, 0.3,
+                                 np.sqrt(MIN_JERK_PEAK * dist / HAND_ACCEL), np.sqrt(MIN_JERK_PEAK * turn / TURN_ACCEL))
 
     def _advance(self, t: float, tcp) -> bool:
         """Play the current step at time t; True once it is over."""

@@ -4,11 +4,14 @@ The rules, per cube:
 - **pick**: a held cube rises `LIFT_M` above where it was taken (a grasp let go on the table is
   not a pick);
 - after a picked cube is let go, it is judged once it has settled (or at once if it falls off
-  the table): **place** if it rests upright on the target square, or squarely on top of the
-  tower, else **drop**. Caught again before it settles, it is still the same pick;
-- **collapse**: a cube of the tower that was not picked off it leaves its place. Cubes that fall
-  within `COLLAPSE_GROUP_S` of each other are one collapse;
-- **tower**: every cube stands stacked on the target (once, until the cubes are reset).
+  the table): **place** if it rests flat on the target square (at most `OVERHANG` of its side
+  past the square's edge), or squarely on top of the tower (at most `OVERHANG` past the cube
+  below), else **drop**. Caught again before it settles, it is still the same pick;
+- **collapse**: a cube of the tower that was not picked off it leaves its place (half a cube
+  down, or half a cube sideways). Cubes that fall within `COLLAPSE_GROUP_S` of each other are
+  one collapse; a cube pulled out from under others is a pick, and the cubes above then fall;
+- **tower**: every cube stands stacked on the target — counted once until the cubes are reset,
+  however often it is then taken apart and rebuilt.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ SETTLE_SPIN = 0.3  # rad/s
 SETTLE_S = 0.3
 COLLAPSE_GROUP_S = 1.5
 FLAT_COS = np.cos(np.radians(15.0))  # a face within 15° of level counts as resting flat
+OVERHANG = 0.3  # of a cube's side, allowed past the square's edge or the cube below
+MOVED = 0.5  # of a cube's side: a tower cube this far from where it was placed has fallen
 
 
 @dataclass(frozen=True)
@@ -34,6 +39,13 @@ class TaskEvent:
     kind: str  # pick | place | drop | collapse | tower
     t: float  # the detector's clock (the pipeline's, s)
     cube: str = ""
+
+
+@dataclass(frozen=True)
+class _Placed:
+    name: str
+    level: int  # 0 on the table
+    xy: tuple[float, float]  # where it came to rest
 
 
 @dataclass
@@ -52,15 +64,21 @@ class TaskEventDetector:
         self.top = task.table.top_z
         self.target = np.array(task.target.xy, float)
         self.tracks: dict[str, _Track] = {c.name: _Track() for c in task.cubes}
-        self.tower: list[str] = []  # bottom to top
+        self.placed: list[_Placed] = []  # the tower, bottom to top
         self.towers = 0
         self.complete = False
         self._collapse_at = -np.inf
 
+    @property
+    def tower(self) -> list[str]:
+        """The cubes standing in the tower, bottom to top."""
+        return [entry.name for entry in self.placed]
+
     def reset(self) -> None:
         """The cubes are back on the triangle: nothing held, no tower."""
         self.tracks = {name: _Track() for name in self.tracks}
-        self.tower, self.complete = [], False
+        self.placed, self.complete = [], False
+        self._collapse_at = -np.inf
 
     # --- geometry -------------------------------------------------------------------------------
     def _level_z(self, level: int) -> float:
@@ -71,33 +89,33 @@ class TaskEventDetector:
         up_in_cube = quat_to_matrix(c.orientation).T @ np.array([0.0, 0.0, 1.0])
         return float(np.max(np.abs(up_in_cube))) >= FLAT_COS
 
-    def _fits_on_tower(self, c: CubeState, states: dict[str, CubeState]) -> bool:
-        level = len(self.tower)
+    def _fits_on_tower(self, c: CubeState) -> bool:
+        level = len(self.placed)
         if level >= len(self.tracks) or abs(c.position[2] - self._level_z(level)) > 0.3 * self.size:
             return False
         if not self._flat(c):
             return False
         xy = np.array(c.position[:2])
         if level == 0:
-            return bool(np.all(np.abs(xy - self.target) <= self.task.target_size / 2))
-        below = np.array(states[self.tower[-1]].position[:2])
-        return bool(np.linalg.norm(xy - below) <= 0.5 * self.size)
+            reach = (self.task.target_size - self.size) / 2 + OVERHANG * self.size
+            return bool(np.all(np.abs(xy - self.target) <= reach))
+        return bool(np.linalg.norm(xy - np.array(self.placed[-1].xy)) <= OVERHANG * self.size)
 
-    def _still_in_place(self, level: int, c: CubeState) -> bool:
-        if abs(c.position[2] - self._level_z(level)) > 0.5 * self.size:
+    def _still_in_place(self, entry: _Placed, c: CubeState) -> bool:
+        if c.position[2] < self._level_z(entry.level) - MOVED * self.size:
             return False
-        return bool(np.linalg.norm(np.array(c.position[:2]) - self.target) <= self.task.target_size / 2 + 0.5 * self.size)
+        return bool(np.linalg.norm(np.array(c.position[:2]) - np.array(entry.xy)) <= MOVED * self.size)
 
     # --- the update -------------------------------------------------------------------------------
     def update(self, t: float, cubes: list[CubeState]) -> list[TaskEvent]:
         states = {c.name: c for c in cubes}
         events: list[TaskEvent] = []
         for c in cubes:
-            events += self._follow(t, c, states)
+            events += self._follow(t, c)
         events += self._check_tower(t, states)
         return events
 
-    def _follow(self, t: float, c: CubeState, states) -> list[TaskEvent]:
+    def _follow(self, t: float, c: CubeState) -> list[TaskEvent]:
         tr = self.tracks[c.name]
         out = []
         if c.held and not tr.held:  # taken (or caught again in the air)
@@ -108,15 +126,15 @@ class TaskEventDetector:
                 tr.released_at, tr.still_since = t, None
         if tr.held and not tr.picked and c.position[2] - tr.taken_z > LIFT_M:
             tr.picked = True
-            if c.name in self.tower:  # taken off the tower on purpose: it shrinks, not collapses
-                self.tower = self.tower[: self.tower.index(c.name)]
-                self.complete = False
+            # Taken off the tower on purpose: it leaves without a collapse (cubes it held up will
+            # then fall, and that is one).
+            self.placed = [entry for entry in self.placed if entry.name != c.name]
             out.append(TaskEvent("pick", t, c.name))
         if tr.released_at is not None:
-            out += self._judge(t, c, tr, states)
+            out += self._judge(t, c, tr)
         return out
 
-    def _judge(self, t: float, c: CubeState, tr: _Track, states) -> list[TaskEvent]:
+    def _judge(self, t: float, c: CubeState, tr: _Track) -> list[TaskEvent]:
         if c.position[2] < self.top - self.size:  # off the table: no need to wait
             tr.picked, tr.released_at = False, None
             return [TaskEvent("drop", t, c.name)]
@@ -128,22 +146,21 @@ class TaskEventDetector:
         if t - tr.still_since < SETTLE_S:
             return []
         tr.picked, tr.released_at = False, None
-        if self._fits_on_tower(c, states):
-            self.tower.append(c.name)
+        if self._fits_on_tower(c):
+            self.placed.append(_Placed(c.name, len(self.placed), (c.position[0], c.position[1])))
             return [TaskEvent("place", t, c.name)]
         return [TaskEvent("drop", t, c.name)]
 
     def _check_tower(self, t: float, states) -> list[TaskEvent]:
         out = []
-        fallen = [level for level, name in enumerate(self.tower)
-                  if not states[name].held and not self._still_in_place(level, states[name])]
+        fallen = [i for i, entry in enumerate(self.placed)
+                  if not states[entry.name].held and not self._still_in_place(entry, states[entry.name])]
         if fallen:
-            self.tower = self.tower[: fallen[0]]  # whatever stood on a fallen cube fell with it
-            self.complete = False
+            self.placed = self.placed[: fallen[0]]  # whatever stood on a fallen cube fell with it
             if t - self._collapse_at > COLLAPSE_GROUP_S:
                 out.append(TaskEvent("collapse", t))
             self._collapse_at = t
-        if not self.complete and len(self.tower) == len(self.tracks):
+        if not self.complete and len(self.placed) == len(self.tracks):
             self.complete = True
             self.towers += 1
             out.append(TaskEvent("tower", t))

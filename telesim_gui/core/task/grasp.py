@@ -17,6 +17,7 @@ from telesim_gui.core.twin.bullet import p
 CONTACT_M = 0.003  # a finger this close to a cube touches it
 MIN_CLOSING = 0.03  # of the gripper's span: an open gripper never holds
 RELEASE_OPENING = 0.04  # of the span: opening this much past the pinch lets go
+OPPOSED_COS = -0.5  # the two fingers' contact normals at more than 120° apart
 SWEEP_STEP = 0.05  # of the span: a fast closing is checked this finely
 
 
@@ -90,10 +91,24 @@ class GraspAssist:
             pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
             if np.linalg.norm(np.array(pos) - tcp_p) > reach:
                 continue  # far from the hand: skip the contact queries
-            if all(any(p.getClosestPoints(part, body, CONTACT_M, physicsClientId=self.cid)
-                       for part in hand.finger_bodies(f)) for f in fingers):
+            if self._pinches(body, fingers):
                 return name
         return None
+
+    def _pinches(self, body: int, fingers) -> bool:
+        """Every finger touches the cube, and from opposite sides: the contact normals of the first
+        two fingers point against each other (fingertips closing on the top face touch it too,
+        but both from above, and hold nothing)."""
+        hand = self.physics.hand
+        normals = []
+        for finger in fingers:
+            points = [c for part in hand.finger_bodies(finger)
+                      for c in p.getClosestPoints(part, body, CONTACT_M, physicsClientId=self.cid)]
+            if not points:
+                return False
+            n = np.sum([c[7] for c in points], axis=0)
+            normals.append(n / max(np.linalg.norm(n), 1e-12))
+        return float(np.dot(normals[0], normals[1])) < OPPOSED_COS
 
     def _take(self, name: str, ratio: float) -> None:
         body = self.physics.cubes[name]

@@ -36,6 +36,7 @@ REACH_TOL_M = 0.002
 REACH_TOL_RAD = np.radians(2.0)
 FINGER_CLEARANCE_M = 0.012
 FINGERTIP_MAX_OF_CUBE = 0.6  # fingertips at most this far up the cube's side, or no pinch
+OVER_TOWER_M = 0.04  # the held cube comes in this far above where it is let go
 PATH_STEP_M = 0.03  # the straight moves are checked every 3 cm
 PATH_STEP_RAD = np.radians(6.0)
 
@@ -156,8 +157,11 @@ class GraspPlanner:
         for turn in sorted((quat_multiply(quat_about_z(k * np.pi / 2), grasp_q) for k in range(4)),
                            key=lambda t: angle_between(t, grasp_q)):
             place = (place_centre + lift * up, turn)
-            over = (place[0] + clearance * up, turn)
-            path = [("above cube", *above), ("grasp", *grasp), ("lift", *above), ("over tower", *over),
+            over = (place[0] + OVER_TOWER_M * up, turn)
+            # Carried at the height it will be set down from, at least: the straight move to the
+            # tower must pass over the cubes already on it, not through the top one.
+            lifted = (np.array([*grasp[0][:2], max(above[0][2], over[0][2])]), grasp_q)
+            path = [("above cube", *above), ("grasp", *grasp), ("lift", *lifted), ("over tower", *over),
                     ("release", *place), ("retreat", *over)]
             qq, prev = q, start
             if self.collision is not None:

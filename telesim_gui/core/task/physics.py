@@ -37,7 +37,9 @@ class CubeState:
 class TaskPhysics:
     def __init__(self, loaded: LoadedProfile):
         self.profile = loaded.profile
-        self.kin = TwinWorld(loaded.profile, loaded.urdf_path)  # forward kinematics only
+        # Forward kinematics only; with true cylinders so the hand's shapes copy whole (Baxter's
+        # finger pads, wrist and palm are cylinders).
+        self.kin = TwinWorld(loaded.profile, loaded.urdf_path, implicit_cylinders=True)
         self.cid = p.connect(p.DIRECT)
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         p.setPhysicsEngineParameter(fixedTimeStep=1.0 / PHYSICS_HZ, numSolverIterations=SOLVER_ITERATIONS,
@@ -68,7 +70,7 @@ class TaskPhysics:
             self.t = t
             return 0
         dt = 1.0 / PHYSICS_HZ
-        due = int((t - self.t) / dt)
+        due = int((t - self.t) * PHYSICS_HZ + 1e-6)  # the clock's round-off must not lose a step
         if due <= 0:
             return 0
         if due > MAX_CATCH_UP_STEPS:

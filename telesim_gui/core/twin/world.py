@@ -29,9 +29,11 @@ class TwinState:
 
 class TwinWorld:
     def __init__(self, profile: RobotProfile, urdf_path: Path, *, decor: bool = False,
-                 on_connect: Callable[[int], None] | None = None):
+                 on_connect: Callable[[int], None] | None = None, implicit_cylinders: bool = False):
         """`on_connect(cid)` runs before anything is built: the EGL renderer plugin draws only
-        the bodies created after it was loaded, so the renderer loads it there."""
+        the bodies created after it was loaded, so the renderer loads it there.
+        `implicit_cylinders`: keep URDF cylinders as cylinders (PyBullet otherwise meshes them,
+        and a meshed shape cannot be copied into another world, as the task's physics does)."""
         self.profile = profile
         self.cid = p.connect(p.DIRECT)
         if on_connect is not None:
@@ -44,7 +46,7 @@ class TwinWorld:
                 basePosition=base.xyz,
                 baseOrientation=quat_from_rpy(base.rpy).tolist(),
                 useFixedBase=True,
-                flags=p.URDF_USE_INERTIA_FROM_FILE,
+                flags=p.URDF_USE_INERTIA_FROM_FILE | (p.URDF_USE_IMPLICIT_CYLINDER if implicit_cylinders else 0),
                 physicsClientId=self.cid,
             )
         self.joint_index: dict[str, int] = {}

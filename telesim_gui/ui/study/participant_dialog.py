@@ -1,0 +1,118 @@
+"""Who takes part next: a pseudonymous ID, the participant number that sets their condition order
+(shown as it changes), the consent tick and the protocol's pre-questionnaire.
+
+Names must never reach the journal, so an ID is refused unless it looks like a code (P07, S-012):
+the journal accepts any short token, the window is where a person would type a name.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QDialog,
+    QDialogButtonBox,
+    QFormLayout,
+    QLabel,
+    QLineEdit,
+    QScrollArea,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from telesim_gui.core.study.protocol import Protocol
+from telesim_gui.core.study.questionnaires import parse_answers
+from telesim_gui.core.study.records import Participant
+from telesim_gui.ui.study.labels import problem_label
+from telesim_gui.ui.study.questionnaire_dialog import required_message
+from telesim_gui.ui.study.questionnaire_form import QuestionnaireForm
+
+PSEUDONYM = re.compile(r"^[A-Za-z]{0,4}[-_.]?\d{1,6}$")  # up to 4 letters, then digits
+Begin = Callable[[Participant], "str | None"]  # a problem to show, or None when the session started
+
+
+def pseudonym_problem(participant_id: str) -> str | None:
+    if not participant_id:
+        return "Enter a participant ID such as P07."
+    if not PSEUDONYM.match(participant_id):
+        return (f"“{participant_id}” looks like a name, not a code: use a pseudonymous ID such as P07 "
+                "(up to 4 letters, then digits). Names are never stored.")
+    return None
+
+
+def order_text(protocol: Protocol, number: int) -> str:
+    return " → ".join(c.name for c in protocol.order_for(number))
+
+
+class ParticipantDialog(QDialog):
+    def __init__(self, protocol: Protocol, on_begin: Begin, next_number: int = 1, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setObjectName("participant-dialog")
+        self.setWindowTitle(f"New participant — {protocol.name}")
+        self.setModal(False)  # the main window (and its E-stop) stays usable
+        self.protocol, self.on_begin = protocol, on_begin
+        self.id_edit = QLineEdit()
+        self.id_edit.setPlaceholderText("P07")
+        self.number_box = QSpinBox()
+        self.number_box.setRange(1, 99_999)
+        self.number_box.setValue(next_number)
+        self.order_label = QLabel()
+        self.order_label.setObjectName("condition-order")
+        self.number_box.valueChanged.connect(self._show_order)
+        self.consent_box = QCheckBox("The participant has read the information sheet and given informed consent")
+        self.form = QuestionnaireForm([protocol.questionnaires.pre])
+        scroll = QScrollArea()
+        scroll.setWidgetResizable(True)
+        scroll.setWidget(self.form)
+        self.error = problem_label("participant-error")
+        buttons = QDialogButtonBox()
+        self.begin_button = buttons.addButton("Start session", QDialogButtonBox.ButtonRole.AcceptRole)
+        buttons.addButton(QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.submit)
+        buttons.rejected.connect(self.reject)
+        who = QFormLayout()
+        who.addRow("Participant ID", self.id_edit)
+        who.addRow("Participant number", self.number_box)
+        who.addRow("Condition order", self.order_label)
+        column = QVBoxLayout(self)
+        column.addLayout(who)
+        column.addWidget(self.consent_box)
+        column.addWidget(scroll, 1)
+        column.addWidget(self.error)
+        column.addWidget(buttons)
+        self._show_order(next_number)
+        self.resize(640, 560)
+
+    def _show_order(self, number: int) -> None:
+        cycle = self.protocol.cycle
+        self.order_label.setText(f"{order_text(self.protocol, number)}   "
+                                 f"({self.protocol.order}; recruit in multiples of {cycle})")
+
+    def participant(self) -> Participant | str:
+        """The participant as entered, or the one message saying what is missing."""
+        participant_id = self.id_edit.text().strip()
+        problem = pseudonym_problem(participant_id)
+        if problem:
+            return problem
+        if not self.consent_box.isChecked():
+            return "Tick the consent box: no session starts without the participant's informed consent."
+        missing = self.form.missing()
+        if missing:
+            return required_message(missing)
+        try:
+            answers = parse_answers([self.protocol.questionnaires.pre], self.form.values())
+        except ValueError as exc:
+            return str(exc)
+        return Participant(participant_id, self.number_box.value(), consent=True, answers=answers)
+
+    def submit(self) -> None:
+        found = self.participant()
+        problem = found if isinstance(found, str) else self.on_begin(found)
+        if problem:
+            self.error.setText(problem)
+            self.error.show()
+            return
+        self.accept()

@@ -1,0 +1,81 @@
+"""Where the session stands, readable from across the room: participant, condition, phase, a
+large countdown and how long the tower in progress has taken."""
+
+from __future__ import annotations
+
+import math
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QFont
+from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
+
+from telesim_gui.core.study.session import Step, StudySession
+
+STEP_TEXT = {Step.READY: "ready — press Start", Step.RUNNING: "running", Step.PAUSED: "PAUSED",
+             Step.QUESTIONNAIRE: "questionnaire due", Step.DONE: "session complete"}
+
+
+def countdown_text(remaining_s: float) -> str:
+    """mm:ss rounded up: a countdown reads 00:00 only once the time is really up."""
+    seconds = max(0, math.ceil(remaining_s - 1e-9))
+    return f"{seconds // 60:02d}:{seconds % 60:02d}"
+
+
+def elapsed_text(elapsed_s: float) -> str:
+    """mm:ss rounded down, as a stopwatch counts."""
+    seconds = max(0, math.floor(elapsed_s + 1e-9))
+    return f"{seconds // 60:02d}:{seconds % 60:02d}"
+
+
+class PhaseView(QWidget):
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.who = QLabel("No session: open a study and add a participant.")
+        self.who.setWordWrap(True)
+        self.condition = QLabel()
+        self.condition.setWordWrap(True)
+        self.phase = QLabel()
+        self.countdown = QLabel("--:--")
+        self.countdown.setObjectName("countdown")
+        font = QFont(self.countdown.font())
+        font.setPointSize(36)
+        font.setBold(True)
+        font.setStyleHint(QFont.StyleHint.Monospace)
+        self.countdown.setFont(font)
+        self.countdown.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.tower = QLabel()
+        self.tower.setObjectName("tower-time")
+        self.tower.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        column = QVBoxLayout(self)
+        column.setContentsMargins(0, 0, 0, 0)
+        for label in (self.who, self.condition, self.phase, self.countdown, self.tower):
+            column.addWidget(label)
+
+    def show_session(self, s: StudySession | None) -> None:
+        """Everything but the clocks: changes with the session's step, not every tick."""
+        if s is None:
+            self.condition.setText("")
+            self.phase.setText("")
+            return
+        order = " → ".join(c.name for c in s.conditions)
+        self.who.setText(f"<b>{s.participant.participant_id}</b> (no. {s.participant.number}) · {order}")
+        c = s.condition
+        if c is None:
+            self.condition.setText("All conditions done.")
+        else:
+            self.condition.setText(f"Condition {s.condition_index + 1}/{len(s.conditions)}: <b>{c.name}</b> — "
+                                   f"{c.robot}, {c.controller}")
+        recovered = " (picked up after an interruption)" if s.interrupted else ""
+        phase = s.phase if s.step != Step.DONE else "—"
+        self.phase.setText(f"Phase: <b>{phase}</b> · {STEP_TEXT[s.step]}{recovered}")
+
+    def show_clocks(self, s: StudySession | None) -> None:
+        if s is None or s.step in (Step.QUESTIONNAIRE, Step.DONE):
+            self.countdown.setText("--:--")
+            self.tower.setText("")
+            return
+        self.countdown.setText(countdown_text(s.remaining_s))
+        if s.phase_running:
+            self.tower.setText(f"Tower {s.towers() + 1}: {elapsed_text(s.tower_elapsed_s())}")
+        else:
+            self.tower.setText("")

@@ -1,0 +1,34 @@
+"""Export… from the window: events.csv, sessions.csv and questionnaire.csv for the whole study
+and for the session on screen, from the journal (which stays the only raw copy).
+
+The whole study goes to the chosen folder itself, where `telesim-gui analyze` and the Analysis
+window look for it; each session to sessions/<session_id>/ beneath, so the two never mix.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from telesim_gui.core.study.exports import export_study
+from telesim_gui.core.study.journal import StudyJournal
+
+EXPORTS_DIR = "exports"  # inside the study folder
+ANALYSIS_DIR = "analysis"
+
+
+def export_whole_study(journal: StudyJournal, out_dir: Path) -> list[Path]:
+    return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers())
+
+
+def export_session(journal: StudyJournal, session_id: str, out_dir: Path) -> list[Path]:
+    participant_id = journal.session(session_id).participant_id
+    return export_study(Path(out_dir), journal.events(session_id), journal.phase_runs(session_id),
+                        journal.answers(participant_id))
+
+
+def export_all(journal: StudyJournal, out_dir: Path, session_id: str | None = None) -> list[Path]:
+    """The study's three files in `out_dir`, and the session's in out_dir/sessions/<id>/."""
+    written = export_whole_study(journal, out_dir)
+    if session_id is not None:
+        written += export_session(journal, session_id, Path(out_dir) / "sessions" / session_id)
+    return written

@@ -1,0 +1,164 @@
+"""The study the window runs: one study folder's journal, its protocol and the participant's
+session. It outlives panels and profile switches (a condition may open another robot), so the
+window holds it; the Study panel shows it and the window follows its conditions.
+
+Nothing is created on disk until a participant begins: looking for interrupted sessions reads a
+journal only if one is already there.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import QObject, Signal
+
+from telesim_gui.core import paths
+from telesim_gui.core.study.journal import FILENAME, SessionRecord, StudyJournal
+from telesim_gui.core.study.protocol import Protocol
+from telesim_gui.core.study.protocol_loader import DEFAULT_PROTOCOL, load_protocol
+from telesim_gui.core.study.records import Participant
+from telesim_gui.core.study.session import SessionStateError, Step, StudySession
+from telesim_gui.ui.panels.bridge import GuiBridge
+
+INTERRUPTED_CLOSE = "interrupted: closed by the experimenter after a restart"
+
+
+def default_folder(protocol_name: str) -> Path:
+    return paths.user_studies_dir() / protocol_name
+
+
+class StudyMode(QObject):
+    session_changed = Signal(object)  # the StudySession now shown (a new, resumed or ended one)
+    condition_due = Signal(object)  # a Condition became the current one: the window sets it up
+
+    def __init__(self, protocol_ref: str = DEFAULT_PROTOCOL, folder: Path | None = None, *,
+                 clock: Callable[[], float] = time.monotonic, parent: QObject | None = None):
+        """`folder` None: the protocol's default folder, paths.user_studies_dir()/<name>."""
+        super().__init__(parent)
+        self.protocol_ref = protocol_ref
+        self.chosen_folder = Path(folder) if folder else None
+        self.clock = clock
+        self.protocol: Protocol | None = None
+        self.journal: StudyJournal | None = None
+        self.session: StudySession | None = None
+        self._bridge: GuiBridge | None = None
+        self._applied: tuple[str, int] | None = None
+
+    # --- which study ----------------------------------------------------------------------------
+    @property
+    def folder(self) -> Path:
+        if self.chosen_folder is not None:
+            return self.chosen_folder
+        name = self.protocol.name if self.protocol else Path(self.protocol_ref).stem
+        return default_folder(name)
+
+    @property
+    def busy(self) -> bool:
+        """A session is under way: the study may not change under it."""
+        return self.session is not None and self.session.step != Step.DONE
+
+    def open(self, protocol_ref: str | None = None, folder: Path | None = None) -> None:
+        """Load the protocol and open the folder's journal (created if new). ProtocolInvalid or
+        JournalUnreadable (ValueErrors with lines for people) leave the study open before as it was."""
+        if self.busy:
+            raise SessionStateError("end the session under way before opening another study")
+        protocol = load_protocol(protocol_ref or self.protocol_ref)
+        target = Path(folder) if folder else default_folder(protocol.name)
+        journal = StudyJournal.open(target)
+        self.close_journal()
+        self.protocol_ref, self.protocol, self.journal = protocol_ref or self.protocol_ref, protocol, journal
+        self.chosen_folder = Path(folder) if folder else None
+
+    def ensure_open(self) -> None:
+        if self.journal is None or self.protocol is None:
+            self.open(self.protocol_ref, self.chosen_folder)
+
+    def next_number(self) -> int:
+        taken = [p.number for p in self.journal.participants()] if self.journal else []
+        return max(taken, default=0) + 1
+
+    # --- sessions -------------------------------------------------------------------------------
+    def begin(self, participant: Participant) -> StudySession:
+        """A new session for `participant` (ValueError: ID or number in use, no consent)."""
+        self.ensure_open()
+        assert self.journal is not None and self.protocol is not None
+        if self.busy:
+            raise SessionStateError("end the session under way before starting another one")
+        self._show(StudySession(self.journal, self.protocol, participant, clock=self.clock))
+        return self.session  # type: ignore[return-value]
+
+    def interrupted_sessions(self) -> list[SessionRecord]:
+        """Sessions the app stopped during (open in the journal). JournalUnreadable if the
+        journal is there but cannot be read."""
+        if self.journal is None:
+            if not (self.folder / FILENAME).is_file():
+                return []
+            self.journal = StudyJournal.open(self.folder)
+        return self.journal.open_sessions()
+
+    def resume(self, session_id: str) -> StudySession:
+        """Pick an interrupted session up where it stopped (every event kept, the phase paused)."""
+        assert self.journal is not None
+        self._show(StudySession.recover(self.journal, session_id, clock=self.clock))
+        return self.session  # type: ignore[return-value]
+
+    def close_interrupted(self, session_id: str) -> None:
+        """Close an interrupted session for good; its events stay in the journal and the exports."""
+        assert self.journal is not None
+        self.journal.close_session(session_id, INTERRUPTED_CLOSE)
+
+    def end(self, reason: str = "ended by the experimenter") -> None:
+        if self.session is not None:
+            self.session.close(reason)
+
+    def _show(self, session: StudySession) -> None:
+        if self._bridge is not None:
+            self._bridge.deleteLater()
+        self.session, self._applied = session, None
+        self._bridge = GuiBridge(session.changed, self._session_moved, self)
+        self.session_changed.emit(session)
+        self._session_moved(session)
+
+    def _session_moved(self, session) -> None:
+        """A condition is set up once, when the session reaches it (not on every change)."""
+        if session is not self.session or session.condition is None:
+            return
+        key = (session.session_id, session.condition_index)
+        if key != self._applied:
+            self._applied = key
+            self.condition_due.emit(session.condition)
+
+    # --- the twin's detections --------------------------------------------------------------------
+    def take_auto_events(self, controller) -> int:
+        """Log what the twin detected since the last call, if a phase runs on a simulated robot.
+        Called on every poll whatever the study is doing, so detections made between phases are
+        dropped, never logged into the next one. Returns how many were logged."""
+        events = controller.take_task_events()
+        s = self.session
+        if not events or s is None or s.step != Step.RUNNING or not controller.robot_output.simulated:
+            return 0
+        logged = 0
+        for event in events:
+            try:
+                s.log(event.kind, cube=event.cube, source="auto")
+            except SessionStateError:
+                break  # the phase's time was up: the rest belongs to no phase
+            logged += 1
+        return logged
+
+    # --- shutdown -------------------------------------------------------------------------------
+    def shut_down(self) -> None:
+        """The window closes: a running phase is paused (its time checkpointed) and the session
+        left open in the journal, so the next start offers to resume it."""
+        if self.session is not None and self.session.step == Step.RUNNING:
+            with contextlib.suppress(SessionStateError):
+                self.session.pause()
+        self.close_journal()
+
+    def close_journal(self) -> None:
+        if self.journal is not None:
+            self.journal.close()
+            self.journal = None
