@@ -260,7 +260,10 @@ class MainWindow(QMainWindow):
                 and target is None and self._last_target is None and not _cubes_moved(cubes, self._last_cubes)):
             return  # a new command, the same arm: a still scene must not keep the renderer busy
         self._last_target, self._last_cubes = target, cubes
-        self.session.show_command(cmd.q, cmd.gripper.position, cubes)
+        grip, stop = cmd.gripper.position, self.controller.finger_stop()
+        # A held cube stops the fingers where they met it: drawn closing through it, the grasp
+        # would look like a fault (the command itself goes on to the real gripper unchanged).
+        self.session.show_command(cmd.q, grip if stop is None else min(grip, stop), cubes)
         if self.renderer is not None:
             c = self.controller
             real = None

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from telesim_gui.core.task import detector
 from telesim_gui.core.config.registry import load_profile
+from telesim_gui.core.task import detector
 from telesim_gui.core.task.detector import (
     COLLAPSE_GROUP_S,
     LIFT_M,

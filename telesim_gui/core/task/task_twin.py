@@ -77,5 +77,14 @@ class TaskTwin:
     def held(self) -> str | None:
         return self.physics.grasp.held
 
+    def finger_stop(self) -> float | None:
+        """The gripper command at which the fingers met the cube they hold (None: none held).
+        The view draws the fingers stopped there, as a real gripper's would, not through it."""
+        grasp = self.physics.grasp
+        if grasp.held is None:
+            return None
+        g = self.physics.profile.gripper
+        return g.command_min + grasp.pinch_ratio * (g.command_max - g.command_min)
+
     def close(self) -> None:
         self.physics.close()

@@ -231,6 +231,9 @@ class TeleopClient:
     def cube_poses(self) -> dict:
         return dict(self.snapshot.cubes) if self.snapshot else {}
 
+    def finger_stop(self) -> float | None:
+        return self.snapshot.finger_stop if self.snapshot else None
+
     def take_task_events(self) -> list:
         """The events the twin detected since the last call (the window logs them)."""
         events, self._task_events = self._task_events, []

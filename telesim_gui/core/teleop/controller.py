@@ -142,6 +142,9 @@ class TeleopController:
     def cube_poses(self) -> dict:
         return self.task.cube_poses()
 
+    def finger_stop(self) -> float | None:
+        return self.task.finger_stop()
+
     def take_task_events(self) -> list:
         """The events the twin detected since the last call (the window logs them)."""
         self._task_seen, events = self.task.events_since(self._task_seen)

@@ -37,6 +37,7 @@ class Snapshot:
     telemetry: dict[str, np.ndarray]
     cubes: dict  # "cube:NAME" -> (position, orientation), from the task's physics
     held_cube: str | None
+    finger_stop: float | None  # the gripper command where the held cube stopped the fingers
     task_events_total: int
     task_events: list  # TaskEvents detected since the last snapshot
 
@@ -51,5 +52,5 @@ def take(c: TeleopController, telemetry_seen: int, task_seen: int = 0) -> Snapsh
         virtual_engage=c.virtual.engage, robot_name=c.robot_output.name, robot_status=c.robot_output.status(),
         robot_simulated=c.robot_output.simulated, robot_joints=c.robot_output.reported_joints(),
         gripper_name=c.gripper_output.name, gripper_status=c.gripper_output.status(),
-        telemetry_total=total, telemetry_t=t, telemetry=values, cubes=c.task.cube_poses(), held_cube=c.task.held,
+        telemetry_total=total, telemetry_t=t, telemetry=values, cubes=c.task.cube_poses(), held_cube=c.task.held, finger_stop=c.task.finger_stop(),
         task_events_total=task_total, task_events=task_events)
