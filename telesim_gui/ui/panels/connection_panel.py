@@ -26,11 +26,12 @@ from telesim_gui.core.devices.udp_source import DEFAULT_HOST, DEFAULT_PORT
 from telesim_gui.core.motion.scripts import SCRIPTS
 from telesim_gui.core.teleop.controller import TeleopController
 from telesim_gui.ui.panels.device_row import DeviceRow
-from telesim_gui.ui.panels.source_choice import SCRIPT, UDP, VIRTUAL, chosen_source
+from telesim_gui.ui.panels.source_choice import AUTOPILOT, SCRIPT, UDP, VIRTUAL, chosen_source
 from telesim_gui.ui.panels.status_text import describe_status
 
 POLL_MS = 500  # 2 Hz: connection states change on human time scales
-KINDS = ((VIRTUAL, "Virtual controller"), (UDP, "UDP tracker"), (SCRIPT, "Scripted hand"))
+KINDS = ((VIRTUAL, "Virtual controller"), (UDP, "UDP tracker"), (SCRIPT, "Scripted hand"),
+         (AUTOPILOT, "Autopilot (scripted operator)"))
 
 
 class ConnectionPanel(QWidget):
@@ -86,6 +87,10 @@ class ConnectionPanel(QWidget):
         self.script.setObjectName("script-name")
         self.script.addItems(list(SCRIPTS))
         self.fields.addWidget(self.script)
+        autopilot = QLabel("A stand-in operator that stacks the cubes through the pipeline; "
+                           "it drives once engaged.")
+        autopilot.setWordWrap(True)
+        self.fields.addWidget(autopilot)
         self.kind.currentIndexChanged.connect(self.fields.setCurrentIndex)
         buttons = QHBoxLayout()
         self.connect_button = QPushButton("Connect")
@@ -154,6 +159,9 @@ class ConnectionPanel(QWidget):
     def poll(self) -> None:
         c = self.controller
         self.source_state.setText(f"{c.source_name}: {describe_status(c.source_status())}")
+        if c.source_name.startswith("autopilot") and self.kind.currentData() != AUTOPILOT:
+            # Started elsewhere (the Study dock's demo): the box says what drives.
+            self.kind.setCurrentIndex(self.kind.findData(AUTOPILOT))
         self.disconnect_button.setEnabled(not c.source_is_virtual)
         self.robot_row.poll()
         self.gripper_row.poll()

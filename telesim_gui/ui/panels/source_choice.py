@@ -8,7 +8,7 @@ from urllib.parse import quote
 
 from telesim_gui.core.motion.scripts import SCRIPTS
 
-VIRTUAL, UDP, SCRIPT = "virtual", "udp", "script"
+VIRTUAL, UDP, SCRIPT, AUTOPILOT = "virtual", "udp", "script", "autopilot"
 
 
 def udp_spec(host: str, port: str, device_id: str = "") -> str:
@@ -31,4 +31,6 @@ def chosen_source(kind: str, *, host: str = "", port: str = "", device_id: str =
         if script not in SCRIPTS:
             raise ValueError(f"Choose one of the built-in scripts ({', '.join(SCRIPTS)}).")
         return f"script:{script}"  # played around the TCP at home, as `run --source script:NAME`
+    if kind == AUTOPILOT:
+        return "autopilot"
     raise ValueError(f"unknown kind of pose source {kind!r}")

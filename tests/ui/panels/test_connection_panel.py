@@ -94,6 +94,19 @@ def test_a_scripted_hand_drives_the_pipeline(panel, controller, qtbot):
     assert controller.source is controller.virtual
 
 
+def test_the_autopilot_is_a_source_and_the_box_follows_it(panel, controller):
+    panel.kind.setCurrentIndex(panel.kind.findData("autopilot"))
+    assert panel.connect_source()
+    assert controller.source_name.startswith("autopilot")
+    panel.disconnect_source()
+    assert controller.source_is_virtual
+    controller.use_source("autopilot")  # as the Study dock's demo toggle does
+    panel.kind.setCurrentIndex(panel.kind.findData("virtual"))
+    panel.poll()
+    assert panel.kind.currentData() == "autopilot"
+    assert "autopilot" in panel.source_state.text()
+
+
 def test_output_rows_connect_and_disconnect_the_devices(panel, controller, qtbot):
     qtbot.waitUntil(lambda: "connected" in panel.robot_row.state.text())
     panel.robot_row.disconnect_button.click()
