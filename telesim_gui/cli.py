@@ -31,10 +31,12 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="drive the twin from a pose source through the safety pipeline")
     run.add_argument("--headless", action="store_true", help="no window (the only mode of `run` so far)")
     run.add_argument("--robot", dest="run_robot", default=None, help="profile name or YAML file")
-    run.add_argument("--source", required=True, help="script:NAME or udp://HOST:PORT?id=ID")
+    run.add_argument("--source", required=True, help="script:NAME, udp://HOST:PORT?id=ID or replay:FILE (a recording)")
     run.add_argument("--duration", type=float, help="seconds (default: until Ctrl+C)")
     run.add_argument("--rate", type=float, default=500.0, help="pipeline rate, Hz")
     run.add_argument("--commands-csv", type=Path, help="write every released command here")
+    run.add_argument("--record", type=Path, metavar="FILE",
+                     help="record samples, target, commands and timing to this MCAP file")
     bench = sub.add_parser("bench", help="benchmark the pipeline on every built-in script")
     bench.add_argument("--robot", dest="bench_robot", default=None)
     bench.add_argument("--rate", type=float, default=500.0)
@@ -175,11 +177,27 @@ def cmd_run(args) -> int:
             pipeline.close()
             return _bad([f"{args.commands_csv}: cannot be written ({exc.strerror})"])
         sinks.append(writer)
+    recorder = None
+    if args.record:
+        from telesim_gui.core.recording.recorder import SessionRecorder
+        from telesim_gui.core.recording.taps import runner_sink
+
+        try:
+            recorder = SessionRecorder(args.record, {"robot": loaded.label, "source": args.source})
+        except OSError as exc:
+            pipeline.close()
+            if writer:
+                writer.close()
+            return _bad([f"{args.record}: cannot be written ({exc.strerror})"])
     runner = PipelineRunner(pipeline, source, sinks)
+    if recorder:
+        runner.sinks.append(runner_sink(recorder, pipeline, lambda: runner.source.latest()))
     try:
         source.connect()
     except OSError as exc:
         pipeline.close()
+        if recorder:
+            recorder.close()
         print(f"{args.source}: cannot be opened ({exc})", file=sys.stderr)
         return EXIT_FAILURE
     try:
@@ -190,13 +208,20 @@ def cmd_run(args) -> int:
         source.close()
         if writer:
             writer.close()
+        if recorder:
+            recorder.close()
     c = pipeline.counters
     rejected = {k: v for k, v in pipeline.guard.counts.items() if v and k != "jump"}
     print(f"{loaded.label}: {runner.cycles} commands at {runner.rate_hz:.1f} Hz from {args.source}; "
           f"holds {c.holds}, jumps {c.jumps}, watchdog {c.watchdog_trips}, rejected {sum(rejected.values())}"
           + (f" ({', '.join(f'{k} {v}' for k, v in rejected.items())})" if rejected else "")
           + (f"; wrote {writer.rows} rows to {args.commands_csv}" if writer else ""))
+    if recorder:
+        print(recorder.summary())
     pipeline.close()
+    if recorder and recorder.error:
+        print(f"{args.record}: recording failed: {recorder.error}", file=sys.stderr)
+        return EXIT_FAILURE
     if runner.error:
         print(f"the pipeline stopped: {runner.error}", file=sys.stderr)
         return EXIT_FAILURE

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from telesim_gui.core.devices.pose_source import PoseSource
+from telesim_gui.core.devices.replay_source import ReplaySource
 from telesim_gui.core.devices.udp_source import UdpPoseSource, parse_source_url
 from telesim_gui.core.motion.scripts import SCRIPTS, ScriptedSource
 
@@ -25,4 +26,10 @@ def open_source(spec: str, profile, home_tcp: tuple[np.ndarray, np.ndarray]) -> 
         return ScriptedSource(name, home_tcp[0], home_tcp[1], outward_direction(profile.model.base.xyz, home_tcp[0]))
     if spec.startswith("udp://"):
         return UdpPoseSource(**parse_source_url(spec))
-    raise ValueError(f"--source: '{spec}' is not a source this build has (use script:NAME or udp://HOST:PORT?id=ID)")
+    if spec.startswith("replay:"):
+        path = spec.split(":", 1)[1]
+        if not path:
+            raise ValueError("--source: replay: needs a recording, e.g. replay:session.mcap")
+        return ReplaySource(path)  # RecordingUnreadable is a ValueError with the file's name
+    raise ValueError(f"--source: '{spec}' is not a source this build has "
+                     "(use script:NAME, udp://HOST:PORT?id=ID or replay:FILE)")

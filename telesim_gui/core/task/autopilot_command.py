@@ -1,9 +1,12 @@
 """`telesim-gui autopilot --robot R --out DIR [--minutes M] [--speed X] [--participant ID]
-[--condition NAME]`: a simulated study session, headless, faster than real time.
+[--condition NAME] [--record FILE]`: a simulated study session, headless, faster than real time.
 
 The scripted operator builds towers through the pipeline; the twin's detector logs what happens
 (source `auto`) in a study journal in DIR, as the window would; the autopilot's own record of
 what it meant to do goes to ground_truth.csv beside the study files, and the two are compared.
+With --record, the session also goes to an MCAP file (core/recording), thinned to a modest rate
+since the run may go faster than real time: every sample the operator gives, the target, command
+and timing at 50 Hz, the cubes at 10 Hz, every logged event.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="at most this many times real time (default: as fast as the machine goes)")
     parser.add_argument("--participant", default="AUTOPILOT", help="pseudonymous participant ID")
     parser.add_argument("--condition", default=None, help="condition name (default: the robot's)")
+    parser.add_argument("--record", type=Path, metavar="FILE",
+                        help="record samples, commands, target, events and cubes to this MCAP file")
 
 
 def _participant(journal, participant_id: str):
@@ -69,11 +74,33 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    recorder = None
+    if args.record:
+        from telesim_gui.core.recording.recorder import SessionRecorder
+
+        try:
+            recorder = SessionRecorder(args.record, {"robot": loaded.label, "source": "autopilot",
+                                                     "participant_id": participant.participant_id})
+        except OSError as exc:
+            journal.close()
+            print(f"{args.record}: cannot be written ({exc.strerror})", file=sys.stderr)
+            return EXIT_BAD_INPUT
     with journal:
-        return _simulate(args, loaded, journal, protocol, participant)
+        try:
+            code = _simulate(args, loaded, journal, protocol, participant, recorder)
+        finally:
+            if recorder:
+                recorder.close()
+    if recorder:
+        print(recorder.summary())
+        if recorder.error:
+            print(f"{args.record}: recording failed: {recorder.error}", file=sys.stderr)
+            return EXIT_FAILURE
+    return code
 
 
-def _simulate(args, loaded, journal, protocol, participant) -> int:
+def _simulate(args, loaded, journal, protocol, participant, recorder=None) -> int:
+    from telesim_gui.core.recording.taps import TaskTap, record_study_event
     from telesim_gui.core.study.export_journal import export_from_journal
     from telesim_gui.core.study.exports import write_csv
     from telesim_gui.core.study.session import SessionStateError, StudySession
@@ -90,9 +117,12 @@ def _simulate(args, loaded, journal, protocol, participant) -> int:
 
     def log(kind: str, cube: str = "") -> None:
         try:
-            session.log(kind, cube=cube, source="auto")
+            event = session.log(kind, cube=cube, source="auto")
         except SessionStateError:
             late[0] += 1  # detected after the phase's time ran out: not part of the task
+            return
+        if recorder:
+            record_study_event(recorder, now[0], event)
 
     def tick(t: float) -> None:
         now[0] = t
@@ -100,9 +130,10 @@ def _simulate(args, loaded, journal, protocol, participant) -> int:
             session.tick()
 
     print(f"autopilot on {loaded.label}: {args.minutes:g} simulated minute(s)…", file=sys.stderr)
+    tap = TaskTap(recorder, loaded.profile.arm.joint_names) if recorder else None
     run = run_headless(loaded, args.minutes * 60.0, speed=args.speed, on_time=tick,
                        on_event=lambda e: log(e.kind, e.cube),
-                       on_intent=lambda i: log("reset") if i.kind == "reset" else None)
+                       on_intent=lambda i: log("reset") if i.kind == "reset" else None, on_step=tap)
     now[0] = args.minutes * 60.0
     session.tick()  # the phase ends by itself at zero
     session.close("autopilot run complete")

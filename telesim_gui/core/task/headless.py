@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.model.srdf import disabled_pairs
+from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.sample import PoseSample
 from telesim_gui.core.task.autopilot import Intent, TowerAutopilot
@@ -59,10 +60,13 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
                  on_event: Callable[[TaskEvent], None] | None = None,
                  on_intent: Callable[[Intent], None] | None = None,
                  on_time: Callable[[float], None] | None = None,
-                 should_stop: Callable[[], bool] = lambda: False) -> AutopilotRun:
+                 should_stop: Callable[[], bool] = lambda: False,
+                 on_step: Callable[[JointCommand, PoseSample | None, MotionPipeline, TaskTwin], None] | None = None,
+                 ) -> AutopilotRun:
     """Run the autopilot for `seconds` of simulated time. `speed`: at most this × real time
     (None: as fast as possible). Events and intents are handed over as they happen; `on_time(t)`
-    is told the simulated time every 10 ms (a study session's clock follows it)."""
+    is told the simulated time every 10 ms (a study session's clock follows it); `on_step` sees
+    every cycle once the task has followed its command (the recorder's tap)."""
     pipeline = MotionPipeline(loaded, PipelineSettings())
     task = TaskTwin(loaded)
     run = AutopilotRun()
@@ -84,6 +88,8 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
                                     grip=state.grip, engage=state.engage, frame="robot", received=t)
             cmd = pipeline.step(sample, t)
             task.follow(cmd)
+            if on_step is not None:
+                on_step(cmd, sample, pipeline, task)
             seen_events = _hand_over(task, seen_events, run.detected, on_event)
             for intent in pilot.intents[seen_intents:]:
                 run.intended.append(intent)

@@ -1,0 +1,108 @@
+"""Where a session meets its recorder: one pipeline cycle, a study event, the task's cubes.
+
+These run on the pipeline's thread, between two cycles, so they only pick out values and hand
+them to `SessionRecorder.record()` (a queue put); encoding and disk I/O happen on its thread.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from telesim_gui.core.motion.command import JointCommand
+from telesim_gui.core.motion.pipeline import MotionPipeline, StageTimes
+from telesim_gui.core.motion.sample import PoseSample
+from telesim_gui.core.recording.channels import (
+    COMMAND,
+    CUBES,
+    LOG,
+    LOG_INFO,
+    LOG_WARNING,
+    SAMPLE,
+    STUDY_EVENT,
+    TARGET,
+    TIMING,
+    CommandValue,
+    CubePoses,
+    CycleTiming,
+    LogLine,
+    TargetPose,
+)
+from telesim_gui.core.recording.recorder import SessionRecorder
+from telesim_gui.core.study.records import StudyEvent
+
+
+class PipelineTap:
+    """Records one cycle: a sample the first cycle it is seen, the target, the command, the
+    timing, and the hold reason when it changes. `every`: keep every n-th cycle's target,
+    command and timing (1: all of them); samples and hold changes are never thinned."""
+
+    def __init__(self, recorder: SessionRecorder, joint_names: Sequence[str], every: int = 1) -> None:
+        self.recorder = recorder
+        self.joint_names = tuple(joint_names)
+        self.every = max(int(every), 1)
+        self._cycle = 0
+        self._last_sample: PoseSample | None = None
+        self._last_target: tuple | None = None
+        self._last_reason: str | None = None
+
+    def cycle(self, cmd: JointCommand, sample: PoseSample | None, target: tuple | None,
+              times: StageTimes) -> None:
+        record, t = self.recorder.record, cmd.t
+        if sample is not None and sample is not self._last_sample:
+            self._last_sample = sample
+            record(SAMPLE, t, sample)
+        if cmd.hold_reason != self._last_reason:
+            self._last_reason = cmd.hold_reason
+            level = LOG_WARNING if cmd.hold_reason else LOG_INFO
+            record(LOG, t, LogLine(t, level, "pipeline", cmd.hold_reason))
+        thin = self._cycle % self.every != 0
+        self._cycle += 1
+        if thin:
+            return
+        if target is not None and target is not self._last_target:
+            self._last_target = target
+            # Copied: the recorder reads them later, on its own thread.
+            record(TARGET, t, TargetPose(t, target[0].copy(), target[1].copy()))
+        record(COMMAND, t, CommandValue(cmd, self.joint_names))
+        record(TIMING, t, CycleTiming(t, times.total, times.input, times.ik, times.safety))
+
+
+def runner_sink(recorder: SessionRecorder, pipeline: MotionPipeline,
+                latest_sample: Callable[[], PoseSample | None]) -> Callable[[JointCommand], None]:
+    """A PipelineRunner sink: `latest_sample` is asked each cycle (the runner's source may be
+    swapped while it runs, so pass `lambda: runner.source.latest()`)."""
+    tap = PipelineTap(recorder, pipeline.profile.arm.joint_names)
+
+    def sink(cmd: JointCommand) -> None:
+        tap.cycle(cmd, latest_sample(), pipeline.target, pipeline.times)
+
+    return sink
+
+
+class TaskTap:
+    """For the headless task run: a thinned PipelineTap plus the cubes every `cube_every` cycles."""
+
+    def __init__(self, recorder: SessionRecorder, joint_names: Sequence[str], every: int = 10,
+                 cube_every: int = 50) -> None:
+        self.recorder = recorder
+        self.pipeline_tap = PipelineTap(recorder, joint_names, every)
+        self.cube_every = max(int(cube_every), 1)
+        self._cycle = 0
+
+    def __call__(self, cmd: JointCommand, sample: PoseSample | None, pipeline: MotionPipeline, task) -> None:
+        self.pipeline_tap.cycle(cmd, sample, pipeline.target, pipeline.times)
+        if self._cycle % self.cube_every == 0:
+            record_cubes(self.recorder, cmd.t, task.cube_poses())
+        self._cycle += 1
+
+
+def record_cubes(recorder: SessionRecorder, t: float, poses: dict) -> None:
+    """`poses`: cube:NAME -> (position, orientation), as TaskTwin.cube_poses() gives them."""
+    recorder.record(CUBES, t, CubePoses(t, {name: (tuple(p), tuple(q)) for name, (p, q) in poses.items()}))
+
+
+def record_study_event(recorder: SessionRecorder, t: float, event: StudyEvent) -> None:
+    """The event, and a note also as a log line (Foxglove's log panel shows it in place)."""
+    recorder.record(STUDY_EVENT, t, event)
+    if event.event == "note" and event.note:
+        recorder.record(LOG, t, LogLine(t, LOG_INFO, "study", event.note))
