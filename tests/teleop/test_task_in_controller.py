@@ -50,3 +50,12 @@ def test_the_autopilot_waits_for_the_engage_gate_then_picks_a_cube(controller):
     assert not any(id(e) in seen for e in controller.take_task_events())
     controller.use_source("virtual")
     assert controller.source_is_virtual
+
+
+def test_a_new_source_with_its_own_clock_is_not_time_backwards(controller):
+    # The virtual controller's clock has run for a while; a script's starts again at zero.
+    time.sleep(1.5)
+    controller.use_source("script:figure8")
+    controller.set_engaged(True)
+    assert _wait(lambda: controller.status().engaged, 5.0), controller.status()
+    assert controller.status().rejected.get("time_backwards", 0) == 0

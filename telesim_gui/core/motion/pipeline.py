@@ -142,6 +142,13 @@ class MotionPipeline:
         if not on:
             self.clutch.release("disengaged from the window")
 
+    def forget_source(self) -> None:
+        """A new pose source: forget the old one's clock, pose and motion, and let go."""
+        self.guard.reset()
+        self.filter.reset()
+        self.hand, self._hand_prev, self._hand_v = None, None, np.zeros(3)
+        self.clutch.release("a new pose source: engage again")
+
     def go_home(self) -> None:
         """Drive to home at the caps, collision-checked, while disengaged (engaging cancels it)."""
         self.homing = not self.estopped

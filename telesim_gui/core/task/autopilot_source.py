@@ -54,9 +54,9 @@ class AutopilotSource(PoseSource):
         try:
             while not self._stop.is_set():
                 now = time.monotonic()
-                t = now - start
-                state = self.pilot.update(t, self.task.tcp_pose(), allowed=self.allowed(), bound=self.bound())
-                self._publish(PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
+                # Stamped with the machine's monotonic clock, as every live device here is.
+                state = self.pilot.update(now, self.task.tcp_pose(), allowed=self.allowed(), bound=self.bound())
+                self._publish(PoseSample(t=now, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
                                          grip=state.grip, engage=state.engage, frame="robot", received=now))
                 k += 1
                 self._stop.wait(max(start + k / SAMPLE_HZ - time.monotonic(), 0.0))

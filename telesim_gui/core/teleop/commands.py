@@ -34,3 +34,10 @@ class ApplyLimits:
 @dataclass(frozen=True)
 class CalibrateOrigin:
     """Re-centre the virtual controller on the TCP, as a user re-centres in VR."""
+
+
+@dataclass(frozen=True)
+class SourceChanged:
+    """Another device drives now: its clock and its pose have nothing to do with the last one's,
+    so the guard and the filter start afresh (a virtual controller's timestamps are the machine's
+    uptime, a replay's start at zero: the new device's samples would all be "time backwards")."""

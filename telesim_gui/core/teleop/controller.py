@@ -30,6 +30,7 @@ from telesim_gui.core.teleop.commands import (
     GoHome,
     ResetEStop,
     SetEngaged,
+    SourceChanged,
 )
 from telesim_gui.core.teleop.estop import EStopLatch
 from telesim_gui.core.teleop.limits_model import LimitsModel
@@ -131,6 +132,7 @@ class TeleopController:
         old = self.source
         source.connect()
         self.source = self.runner.source = source
+        self.post(SourceChanged())
         self.post(SetEngaged(False))  # the experimenter engages the new device deliberately
         if old is not self.virtual:
             old.close()
@@ -221,6 +223,8 @@ class TeleopController:
                 self.loaded = replace(self.loaded, profile=command.profile)
             self.limits_applied.emit(LimitsResult(why is None, why or "limits applied to the running pipeline",
                                                   pl.profile))
+        elif isinstance(command, SourceChanged):
+            pl.forget_source()
         elif isinstance(command, CalibrateOrigin):
             pl.clutch.release("origin re-centred: engage again")
             self.virtual.set_pose(*pl.kin.tcp_pose(pl.q))
