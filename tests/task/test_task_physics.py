@@ -209,6 +209,7 @@ def fresh(loaded):
 
 def test_advance_steps_at_240_hz(fresh, loaded):
     q, g = loaded.profile.arm.home, loaded.profile.gripper.command_min
+    fresh.busy = lambda: True  # never idle here: this is about the clock
     assert fresh.advance(3.0, q, g) == 0  # the first call sets the clock
     assert fresh.t == 3.0 and fresh.steps == 0
     assert fresh.advance(3.0 + 0.05 + 1e-9, q, g) == 12
@@ -226,6 +227,7 @@ def test_advance_steps_at_240_hz(fresh, loaded):
 
 
 def test_advance_caps_catch_up_after_a_long_gap(fresh, loaded):
+    fresh.busy = lambda: True  # never idle here: this is about the clock
     q, g = loaded.profile.arm.home, loaded.profile.gripper.command_min
     fresh.advance(0.0, q, g)
     assert fresh.advance(5.0, q, g) == MAX_CATCH_UP_STEPS
@@ -238,8 +240,44 @@ def test_advance_caps_catch_up_after_a_long_gap(fresh, loaded):
 
 
 def test_a_call_one_physics_step_later_takes_exactly_one_step(fresh, loaded):
+    fresh.busy = lambda: True  # never idle here: this is about the clock
     q, g = loaded.profile.arm.home, loaded.profile.gripper.command_min
     fresh.advance(0.0, q, g)
     taken = [fresh.advance(k / PHYSICS_HZ, q, g) for k in range(1, 241)]
     assert sum(taken) == 240
     assert taken == [1] * 240
+
+
+def test_nothing_to_move_skips_the_steps_but_keeps_the_clock(fresh, loaded):
+    task = loaded.profile.task
+    q, g = loaded.profile.arm.home, loaded.profile.gripper.command_min
+    fresh.advance(0.0, q, g)
+    fresh.advance(0.5, q, g)  # the cubes settle: still, none held, the hand at home far away
+    steps = fresh.steps
+    for k in range(1, 241):
+        fresh.advance(0.5 + k / 240, q, g)
+    assert fresh.steps == steps and fresh.idle_steps >= 239
+    assert fresh.t == pytest.approx(1.5, abs=1.0 / PHYSICS_HZ + 1e-9)
+    # A cube put in the air must fall: stepping resumes at once.
+    fresh.place_cube(task.cubes[0].name, (*task.target.xy, task.table.top_z + 0.2))
+    fresh.advance(2.5, q, g)
+    landed = dict((c.name, c) for c in fresh.cube_states())[task.cubes[0].name]
+    assert landed.position[2] < task.table.top_z + 0.2 - 0.05
+
+
+def test_the_hand_near_a_cube_is_never_idle(fresh, loaded):
+    world = TwinWorld(loaded.profile, loaded.urdf_path)
+    try:
+        kin = ArmKinematics(world)
+        cube = loaded.profile.task.cubes[1]
+        near = kin.solve(np.array(loaded.profile.task.cube_position(cube)) + [0, 0, 0.12], approach=DOWN,
+                         seed=kin.home)
+        g = loaded.profile.gripper.command_min
+        for k in range(241):
+            fresh.advance(k / 240, near.q, g)
+        steps = fresh.steps
+        for k in range(241, 361):
+            fresh.advance(k / 240, near.q, g)
+        assert fresh.steps - steps == 120  # 12 cm above a cube: within the hand's reach, stepped
+    finally:
+        world.close()

@@ -150,9 +150,12 @@ class TowerAutopilot:
             self._wait_on(tcp)
             return self.state
         if self._engaged_at is None:
-            # The first sample binds the clutch with the hand exactly on the TCP: from then on
-            # hand pose and TCP target are the same thing.
+            # Engage goes out at once, with the hand exactly on the TCP (the pipeline binds the
+            # clutch there: from then on hand pose and TCP target are the same thing). The grace
+            # for binding counts from this sample, before any planning (which takes real time
+            # when live).
             self._wait_on(tcp)
+            self.state.engage = True
             self._engaged_at = t
             return self.state
         self.state.engage = True

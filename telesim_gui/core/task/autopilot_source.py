@@ -25,7 +25,8 @@ class AutopilotSource(PoseSource):
         self.loaded, self.task, self.arm_q = loaded, task, arm_q
         self.allowed, self.bound = allowed, bound
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._threads: list[threading.Thread] = []
+        self._state = None  # the operator's latest AutopilotState, read by the speaking thread
         self.pilot = None
         self._world = None
 
@@ -34,31 +35,48 @@ class AutopilotSource(PoseSource):
         self.pilot, self._world = build_autopilot(self.loaded, self.task, self.task.tcp_pose(),
                                                   self.task.reset_cubes, self.arm_q)
         self._stop.clear()
-        self._thread = threading.Thread(target=self._run, name="autopilot", daemon=True)
-        self._thread.start()
+        self._state = None
+        # Two threads: planning a cube takes the operator 0.1–2 s of real time, and a tracker
+        # silent for 100 ms trips the pipeline's watchdog. So one thread thinks (plans and moves
+        # the hand), the other speaks at 90 Hz whatever the first is doing — during planning the
+        # hand is still, and the same pose is sent again, freshly stamped.
+        self._threads = [threading.Thread(target=self._think, name="autopilot-operator", daemon=True),
+                         threading.Thread(target=self._speak, name="autopilot-hand", daemon=True)]
+        for thread in self._threads:
+            thread.start()
         self._set_state("connected")
 
     def close(self) -> None:
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(2.0)
-            self._thread = None
+        for thread in self._threads:
+            thread.join(5.0)  # the operator may be mid-plan
+        self._threads = []
         if self._world is not None:
             self._world.close()
             self._world = None
         self._set_state("disconnected")
 
-    def _run(self) -> None:
+    def _think(self) -> None:
         start = time.monotonic()
         k = 0
         try:
             while not self._stop.is_set():
                 now = time.monotonic()
-                # Stamped with the machine's monotonic clock, as every live device here is.
-                state = self.pilot.update(now, self.task.tcp_pose(), allowed=self.allowed(), bound=self.bound())
-                self._publish(PoseSample(t=now, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
-                                         grip=state.grip, engage=state.engage, frame="robot", received=now))
-                k += 1
+                self._state = self.pilot.update(now, self.task.tcp_pose(), allowed=self.allowed(), bound=self.bound())
+                k = max(k + 1, int((time.monotonic() - start) * SAMPLE_HZ))
                 self._stop.wait(max(start + k / SAMPLE_HZ - time.monotonic(), 0.0))
         except Exception as exc:  # noqa: BLE001 - the panel shows why the autopilot stopped
             self._set_state("error", f"the autopilot stopped: {type(exc).__name__}: {exc}")
+            self._stop.set()
+
+    def _speak(self) -> None:
+        start = time.monotonic()
+        k = 0
+        while not self._stop.is_set():
+            state = self._state
+            if state is not None:
+                now = time.monotonic()  # the machine's monotonic clock, as every live device here
+                self._publish(PoseSample(t=now, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
+                                         grip=state.grip, engage=state.engage, frame="robot", received=now))
+            k += 1
+            self._stop.wait(max(start + k / SAMPLE_HZ - time.monotonic(), 0.0))

@@ -70,6 +70,11 @@ class TaskEventDetector:
         self._collapse_at = -np.inf
 
     @property
+    def pending(self) -> bool:
+        """A cube is held or waiting to be judged: the detector needs updates even if all is still."""
+        return any(tr.held or tr.released_at is not None for tr in self.tracks.values())
+
+    @property
     def tower(self) -> list[str]:
         """The cubes standing in the tower, bottom to top."""
         return [entry.name for entry in self.placed]

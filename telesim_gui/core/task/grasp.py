@@ -37,6 +37,11 @@ class GraspAssist:
         self.grasps = 0
         self._tcp_index = physics.kin.link_index[physics.profile.arm.tcp_link]
 
+    @property
+    def separating(self) -> bool:
+        """A released cube still overlaps the hand (collisions with it not yet back on)."""
+        return bool(self._separating)
+
     def _ratio(self, command: float) -> float:
         return min(max((command - self._min) / self._span, 0.0), 1.0) if self._span else 0.0
 

@@ -8,6 +8,7 @@ than real time in a headless autopilot session.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,10 @@ from telesim_gui.core.twin.world import TwinWorld
 PHYSICS_HZ = 240.0
 SOLVER_ITERATIONS = 50  # a 3-cube stack settles without creep at this many
 MAX_CATCH_UP_STEPS = 24  # after a stall, jump ahead rather than replay 100 ms in one call
+STILL_SPEED = 0.002  # m/s: a cube slower than this, and
+STILL_SPIN = 0.02  # rad/s slower than this, is at rest
+IDLE_MARGIN_M = 0.05  # the hand this much farther than it can reach touches nothing
+IDLE_CHECK_S = 1 / 60  # a hand at 1 m/s moves 1.7 cm in that time: well inside the margin
 
 
 @dataclass(frozen=True)
@@ -60,7 +65,11 @@ class TaskPhysics:
         self._q = np.array(loaded.profile.arm.home, float)
         self._gripper = loaded.profile.gripper.command_min
         self.hand.follow(self._q, self._gripper)
-
+        self.hand_reach = self._hand_reach() + 0.87 * loaded.profile.task.cube_size + IDLE_MARGIN_M
+        self.idle_steps = 0  # steps skipped: nothing could have moved
+        self._still = False  # every cube was at rest at the last step
+        self._idle_until = -np.inf
+        self.busy: Callable[[], bool] = lambda: False  # set by the owner: something still needs steps
     # --- stepping -------------------------------------------------------------------------------
     def advance(self, t: float, q, gripper_command: float) -> int:
         """Step the physics up to time t (s) with the arm at q and the gripper commanded as given.
@@ -73,12 +82,57 @@ class TaskPhysics:
         due = int((t - self.t) * PHYSICS_HZ + 1e-6)  # the clock's round-off must not lose a step
         if due <= 0:
             return 0
+        if self._idle():
+            # Nothing can move: every cube at rest, none held, the hand out of reach. Stepping
+            # would change nothing and cost the pipeline's process ~8 % of a core (measured).
+            self.t += due * dt
+            self.idle_steps += due
+            return 0
         if due > MAX_CATCH_UP_STEPS:
             self.t = t - MAX_CATCH_UP_STEPS * dt
             due = MAX_CATCH_UP_STEPS
         for _ in range(due):
             self.step()
+        self._still = all(np.linalg.norm(v) < STILL_SPEED and np.linalg.norm(w) < STILL_SPIN
+                          for v, w in (p.getBaseVelocity(body, physicsClientId=self.cid) for body in self.cubes.values()))
         return due
+
+    def _segment(self) -> tuple[np.ndarray, np.ndarray]:
+        """The hand's axis in the world: from the TCP to the origin of the arm's last link."""
+        tcp = tcp_pose_of(self)[0]
+        state = p.getLinkState(self.kin.robot, self._wrist, physicsClientId=self.kin.cid)
+        return tcp, np.array(state[4])
+
+    def _hand_reach(self) -> float:
+        """How far from its axis (TCP to wrist) any part of the hand reaches, open or shut: the
+        hand fits in that capsule, whatever the arm does."""
+        g = self.profile.gripper
+        self._wrist = self.kin.joint_index[self.profile.arm.joint_names[-1]]
+        far = 0.0
+        for command in (g.command_min, g.command_max):
+            self.hand.follow(self._q, command)
+            a, b = self._segment()
+            for body in self.hand.bodies():
+                lo, hi = (np.array(v) for v in p.getAABB(body, physicsClientId=self.cid))
+                corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+                far = max(far, float(np.max(_to_segment(corners, a, b))))
+        self.hand.follow(self._q, self._gripper)
+        return far
+
+    def _idle(self) -> bool:
+        if not self._still or self.grasp.held is not None or self.grasp.separating or self.busy():
+            self._idle_until = -np.inf
+            return False
+        if self.t < self._idle_until:
+            return True  # judged idle less than IDLE_CHECK_S ago: the margin covers the hand since
+        self.kin.set_arm(self._q)
+        p.getLinkState(self.kin.robot, self._wrist, computeForwardKinematics=True, physicsClientId=self.kin.cid)
+        a, b = self._segment()
+        centres = np.array([p.getBasePositionAndOrientation(body, physicsClientId=self.cid)[0]
+                            for body in self.cubes.values()])
+        idle = bool(np.all(_to_segment(centres, a, b) > self.hand_reach))
+        self._idle_until = self.t + IDLE_CHECK_S if idle else -np.inf
+        return idle
 
     @property
     def arm_q(self) -> np.ndarray:
@@ -109,6 +163,7 @@ class TaskPhysics:
     def reset_cubes(self) -> None:
         self.grasp.let_go()
         self.scene.reset_cubes()
+        self._still, self._idle_until = False, -np.inf  # step at least once before judging them at rest
 
     def place_cube(self, name: str, position, orientation=(0, 0, 0, 1)) -> None:
         """Put a cube somewhere at rest (tests, and an experimenter's 'cube fell off' fix)."""
@@ -117,12 +172,20 @@ class TaskPhysics:
             self.grasp.let_go()
         p.resetBasePositionAndOrientation(body, list(position), list(orientation), physicsClientId=self.cid)
         p.resetBaseVelocity(body, (0, 0, 0), (0, 0, 0), physicsClientId=self.cid)
+        self._still, self._idle_until = False, -np.inf
 
     def close(self) -> None:
         if self.cid is not None and p.isConnected(self.cid):
             p.disconnect(self.cid)
         self.cid = None
         self.kin.close()
+
+
+def _to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of each point to the segment a–b."""
+    ab = b - a
+    s = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + s[:, None] * ab), axis=1)
 
 
 def tcp_pose_of(physics: TaskPhysics) -> tuple[np.ndarray, np.ndarray]:

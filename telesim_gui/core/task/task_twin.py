@@ -23,6 +23,7 @@ class TaskTwin:
     def __init__(self, loaded: LoadedProfile):
         self.physics = TaskPhysics(loaded)
         self.detector = TaskEventDetector(loaded.profile.task)
+        self.physics.busy = lambda: self.detector.pending  # a judgement waits on the steps
         self._next_detect = 0.0
         self._lock = threading.Lock()
         self._events: deque[tuple[int, TaskEvent]] = deque(maxlen=1000)
@@ -35,8 +36,8 @@ class TaskTwin:
                 self._reset_requested = False
                 self.physics.reset_cubes()
                 self.detector.reset()
-            self.physics.advance(cmd.t, cmd.q, cmd.gripper.position)
-            if cmd.t >= self._next_detect:
+            stepped = self.physics.advance(cmd.t, cmd.q, cmd.gripper.position)
+            if cmd.t >= self._next_detect and (stepped or self.detector.pending):
                 self._next_detect = cmd.t + 1.0 / DETECT_HZ
                 for event in self.detector.update(cmd.t, self.physics.cube_states()):
                     self._count += 1
