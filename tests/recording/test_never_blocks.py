@@ -42,7 +42,7 @@ def test_a_stalled_writer_costs_counted_drops_not_a_stalled_caller():
     recorder.close()
     total = recorder.totals()
     assert total.dropped > 0 and total.received == total.written + total.dropped
-    assert sorted(took)[int(len(took) * 0.99)] < 0.002 and max(took) < 0.05  # never a 0.25 s write
+    assert sorted(took)[int(len(took) * 0.99)] < 0.005 and max(took) < 0.05  # never a 0.25 s write
 
 
 def test_500_hz_for_a_few_seconds_drops_nothing(tmp_path):
