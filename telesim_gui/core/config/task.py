@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
-from telesim_gui.core.config.types import Positive, Real, Section, Vec2, Vec3
+from telesim_gui.core.config.types import Positive, Real, Section, Vec2, Vec3, unique_or_raise
 
 
 class Table(Section):
@@ -39,10 +39,7 @@ class TaskLayout(Section):
     def _named_uniquely(cls, cubes: list[Cube]) -> list[Cube]:
         if not cubes:
             raise ValueError("needs at least one cube")
-        names = [c.name for c in cubes]
-        dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise ValueError(f"cube names must be unique (repeated: {', '.join(dupes)})")
+        unique_or_raise((c.name for c in cubes), "cube names")
         return cubes
 
     def off_table(self) -> list[tuple[str, str]]:

@@ -22,6 +22,14 @@ Positive = Annotated[Real, Field(gt=0)]
 NonNegative = Annotated[Real, Field(ge=0)]
 
 
+def unique_or_raise(names, what: str) -> None:
+    """ValueError naming every repeated name: one rule for cubes, conditions, questionnaire items."""
+    names = list(names)
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ValueError(f"{what} must be unique (repeated: {', '.join(repeated)})")
+
+
 class Section(BaseModel):
     """Every profile section rejects unknown keys: a typo must not silently fall back to a default."""
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
-from telesim_gui.core.config.types import NonNegative, Positive, Section
+from telesim_gui.core.config.types import NonNegative, Positive, Section, unique_or_raise
 from telesim_gui.core.study.counterbalance import Order, condition_indices, cycle_length
 from telesim_gui.core.study.questionnaires import BUILTIN, Questionnaire, builtin
 
@@ -108,10 +108,7 @@ class Protocol(Section):
     @field_validator("conditions")
     @classmethod
     def _named_uniquely(cls, conditions: list[Condition]) -> list[Condition]:
-        names = [c.name for c in conditions]
-        repeated = sorted({n for n in names if names.count(n) > 1})
-        if repeated:
-            raise ValueError(f"condition names must be unique (repeated: {', '.join(repeated)})")
+        unique_or_raise((c.name for c in conditions), "condition names")
         return conditions
 
     def order_for(self, participant_number: int) -> list[Condition]:

@@ -14,7 +14,7 @@ from typing import Literal
 
 from pydantic import Field, field_validator, model_validator
 
-from telesim_gui.core.config.types import Section
+from telesim_gui.core.config.types import Section, unique_or_raise
 
 ItemKind = Literal["scale", "number", "choice", "text"]
 ItemId = str  # lower_snake_case: it becomes the `item` column of questionnaire.csv
@@ -102,10 +102,7 @@ class Questionnaire(Section):
     @field_validator("items")
     @classmethod
     def _unique_ids(cls, items: list[Item]) -> list[Item]:
-        ids = [i.id for i in items]
-        repeated = sorted({i for i in ids if ids.count(i) > 1})
-        if repeated:
-            raise ValueError(f"item ids must be unique (repeated: {', '.join(repeated)})")
+        unique_or_raise((i.id for i in items), "item ids")
         return items
 
 

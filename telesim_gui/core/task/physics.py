@@ -17,6 +17,7 @@ from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.task.grasp import GraspAssist
 from telesim_gui.core.task.hand import HandBodies
 from telesim_gui.core.twin.bullet import p, quiet
+from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.scene import TaskScene
 from telesim_gui.core.twin.world import TwinWorld
 
@@ -58,6 +59,7 @@ class TaskPhysics:
                              rollingFriction=1e-4, spinningFriction=1e-4, physicsClientId=self.cid)
         with quiet():  # meshes PyBullet cannot reload warn per shape; they are left out
             self.hand = HandBodies(self.kin, self.cid)
+        self.fk = ArmKinematics(self.kin)  # the TCP (with its offset) of the kinematic world
         self.rate = PHYSICS_HZ
         self.grasp = GraspAssist(self)
         self.t: float | None = None
@@ -190,13 +192,4 @@ def _to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def tcp_pose_of(physics: TaskPhysics) -> tuple[np.ndarray, np.ndarray]:
     """The TCP where the hand was last moved (the arm of the last advance())."""
-    arm = physics.profile.arm
-    state = p.getLinkState(physics.kin.robot, physics.kin.link_index[arm.tcp_link], physicsClientId=physics.kin.cid)
-    pos, orn = p.multiplyTransforms(state[4], state[5], arm.tcp_offset.xyz, _offset_q(arm))
-    return np.array(pos), np.array(orn)
-
-
-def _offset_q(arm) -> list[float]:
-    from telesim_gui.core.twin.transforms import quat_from_rpy
-
-    return quat_from_rpy(arm.tcp_offset.rpy).tolist()
+    return physics.fk.tcp_pose()
