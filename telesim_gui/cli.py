@@ -238,6 +238,7 @@ def cmd_run(args) -> int:
           f"holds {c.holds}, jumps {c.jumps}, watchdog {c.watchdog_trips}, rejected {sum(rejected.values())}"
           + (f" ({', '.join(f'{k} {v}' for k, v in rejected.items())})" if rejected else "")
           + (f"; wrote {writer.rows} rows to {args.commands_csv}" if writer else ""))
+    print(f"loop: {runner.scheduling}")
     if recorder:
         print(recorder.summary())
     pipeline.close()

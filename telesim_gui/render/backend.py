@@ -102,7 +102,7 @@ def _build_gl(profile, urdf_path):
     from telesim_gui.render.gl.scene import GLScene
 
     with CapturedOutput():  # URDF warnings
-        world = TwinWorld(profile, urdf_path, decor=True)
+        world = TwinWorld(profile, urdf_path, decor=True, visuals=True)
     try:
         return world, GLScene(world.cid)
     except MeshUnavailable as exc:
@@ -131,7 +131,7 @@ def _build_egl_plugin(profile, urdf_path):
         loaded["banner"] = out.text
 
     with CapturedOutput():
-        world = TwinWorld(profile, urdf_path, decor=True, on_connect=load_plugin)
+        world = TwinWorld(profile, urdf_path, decor=True, visuals=True, on_connect=load_plugin)
     if loaded["plugin"] >= 0:
         return world, _short_gl_name(loaded["banner"])
     world.close()
@@ -163,6 +163,6 @@ def build_world(profile, urdf_path, prefer: str):
             raise RuntimeError(f"EGL renderer unavailable: {got}")
         notes.append(f"EGL plugin did not load: {got}")
     with CapturedOutput():
-        world = TwinWorld(profile, urdf_path, decor=True)
+        world = TwinWorld(profile, urdf_path, decor=True, visuals=True)
     detail = f"TinyRenderer ({'; '.join(notes)})" if notes else "TinyRenderer (requested)"
     return world, p.ER_TINY_RENDERER, "tiny", detail

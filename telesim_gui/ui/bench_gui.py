@@ -151,7 +151,7 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             "stall_ms": {"p99": float(np.percentile(stall, 99)), "max": float(stall.max())},
             "pipeline": {"rate_hz": cycles / elapsed,
                          "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
-                         "overruns": status.overruns},
+                         "overruns": status.overruns, "scheduling": status.scheduling},
             "cpu_pct": cpu,  # of one core, per process, during the run
             "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid),
                        "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
@@ -179,7 +179,7 @@ def format_bench_gui(r: dict) -> str:
         f"(draw {r['render_ms']['mean']:.0f} ms mean, {r['render_ms']['p99']:.0f} ms p99)",
         f"  event-loop stall p99 {r['stall_ms']['p99']:.1f} ms, max {r['stall_ms']['max']:.1f} ms",
         f"  pipeline {r['pipeline']['rate_hz']:.0f} Hz, cycle p99 {r['pipeline']['cycle_p99_ms']:.2f} ms, "
-        f"{r['pipeline']['overruns']} overruns",
+        f"{r['pipeline']['overruns']} overruns, {r['pipeline'].get('scheduling') or 'unknown priority'}",
         f"  memory peak {r['rss_mb']['peak']:.0f} MB (window {r['rss_mb']['app']:.0f} + renderer "
         f"{r['rss_mb']['renderer']:.0f} + pipeline {r['rss_mb']['pipeline']:.0f})",
         f"  CPU (% of one core): window {r['cpu_pct']['window']:.0f}, renderer {r['cpu_pct']['renderer']:.0f}, "

@@ -45,7 +45,7 @@ def private_dirs(tmp_path_factory):
 def twin(request, private_dirs):
     loaded = load_profile(request.param, deep=False)
     with CapturedOutput():
-        world = TwinWorld(loaded.profile, loaded.urdf_path, decor=True)
+        world = TwinWorld(loaded.profile, loaded.urdf_path, decor=True, visuals=True)
     scene = GLScene(world.cid)
     try:
         yield loaded.profile, world, scene
@@ -172,7 +172,7 @@ def test_a_translucent_body_added_later_is_blended_and_alpha_0_hides_it(twin):
 # --- the mesh cache -----------------------------------------------------------------------------
 def _ur3_mesh_files() -> list[str]:
     loaded = load_profile("ur3_t42", deep=False)
-    with CapturedOutput(), TwinWorld(loaded.profile, loaded.urdf_path) as world:
+    with CapturedOutput(), TwinWorld(loaded.profile, loaded.urdf_path, visuals=True) as world:
         return [s[4].decode() for s in p.getVisualShapeData(world.robot, physicsClientId=world.cid)
                 if s[2] == p.GEOM_MESH]
 

@@ -116,17 +116,20 @@ def bench(loaded: LoadedProfile, rate_hz: float = 500.0, duration: float = 10.0,
     audit = CommandAudit(loaded, rate_hz)
     result = {"robot": loaded.label, "rate_hz": rate_hz, "duration_s": duration}
     sections = {}
+    scheduling = set()
     for baseline in (False, True):
         per, cycles, latencies = {}, [], []
         for name in names:
             if progress:
                 progress(f"{'baseline' if baseline else 'pipeline'} {name}")
             run = run_script(loaded, name, duration, rate_hz, baseline)
+            scheduling.add(run.runner.scheduling)
             per[name], cycle, latency = summarize(run, audit, SCRIPTS[name].reachable)
             cycles.append(cycle)
             latencies.append(latency)
         sections[baseline] = {**_overall(per, cycles, latencies), "trajectories": per}
     audit.close()
+    result["scheduling"] = "; ".join(sorted(scheduling))  # the same for every run, unless it changed
     result.update(sections[False])
     result["baseline"] = sections[True]
     return result
@@ -141,7 +144,8 @@ def format_bench(result: dict) -> str:
                 f"{r['latency_ms']['p50']:4.2f}/{r['latency_ms']['p99']:4.2f} ms  {track}  "
                 f"violations {r['violations']:5d}  rejected {r['rejected_samples']:4d}  holds {r['holds']:3d}")
 
-    lines = [f"{result['robot']}: {result['rate_hz']:.0f} Hz, {result['duration_s']:.0f} s per script"]
+    lines = [f"{result['robot']}: {result['rate_hz']:.0f} Hz, {result['duration_s']:.0f} s per script, "
+             f"loop at {result.get('scheduling', 'unknown priority')}"]
     for label, section in (("pipeline", result), ("baseline (calculateInverseKinematics, no safety)", result["baseline"])):
         lines.append(label)
         for name, r in section["trajectories"].items():

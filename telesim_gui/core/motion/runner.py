@@ -11,6 +11,7 @@ setter, a queue put): no disk I/O here.
 
 from __future__ import annotations
 
+import gc
 import queue
 import sys
 import threading
@@ -23,6 +24,7 @@ import numpy as np
 from telesim_gui.core.devices.pose_source import PoseSource
 from telesim_gui.core.motion.command import JointCommand
 from telesim_gui.core.motion.pipeline import MotionPipeline
+from telesim_gui.core.motion.realtime import promote_current_thread
 
 SWITCH_INTERVAL_S = 0.0005  # the GIL changes hands often enough for a 2 ms loop beside a GUI
 
@@ -30,9 +32,10 @@ SWITCH_INTERVAL_S = 0.0005  # the GIL changes hands often enough for a 2 ms loop
 class PipelineRunner:
     def __init__(self, pipeline: MotionPipeline, source: PoseSource,
                  sinks: list[Callable[[JointCommand], None]] | None = None, clock=time.monotonic,
-                 history: int = 60_000):
+                 history: int = 60_000, realtime_priority: int | None = None):
         """`history`: how many cycle and latency figures are kept (the newest; a GUI session runs
-        for hours, the benchmark for seconds)."""
+        for hours, the benchmark for seconds). `realtime_priority`: the loop thread's SCHED_FIFO
+        priority (None: TELESIM_RT_PRIORITY or the default; 0: ordinary scheduling)."""
         self.pipeline = pipeline
         self.source = source
         self.sinks = list(sinks or [])
@@ -51,6 +54,9 @@ class PipelineRunner:
         self.error: str | None = None
         self.started_at: float | None = None
         self.stopped_at: float | None = None
+        self.realtime_priority = realtime_priority
+        self.realtime = False
+        self.scheduling = "not started"  # how the loop's thread is scheduled, for people
 
     def now(self) -> float:
         """Pipeline time (s since the loop started), the clock commands are stamped with."""
@@ -89,6 +95,11 @@ class PipelineRunner:
 
     def _run(self) -> None:
         # self.source is read every cycle: the window may swap it (connect another device).
+        self.realtime, self.scheduling = promote_current_thread(self.realtime_priority)
+        # Whatever exists now (the twin, the profile, a window's widgets) lives as long as the
+        # loop: frozen, a full collection no longer walks it inside a 2 ms cycle (one took 26 ms
+        # in `bench`, with earlier runs' commands still held).
+        gc.freeze()
         step, sinks, clock, period = self.pipeline.step, self.sinks, self.clock, self.period
         start = self.started_at = clock()
         last_sample = None

@@ -62,6 +62,7 @@ class PipelineStatus:
     overruns: int = 0
     error: str | None = None
     cycles: int = 0
+    scheduling: str = ""  # how the loop's thread is scheduled (real-time or why not)
 
 
 @dataclass(frozen=True)
@@ -375,4 +376,5 @@ class TeleopController:
             engaged=bool(last and last.engaged), estopped=self.estop.latched, homing=pl.homing,
             hold_reason=last.hold_reason if last else "", holds=pl.counters.holds,
             rejected=dict(pl.counters.rejected), watchdog=watchdog, watchdog_trips=pl.counters.watchdog_trips,
-            overruns=runner.overruns, error=runner.error, cycles=runner.cycles)
+            overruns=runner.overruns, error=runner.error, cycles=runner.cycles,
+            scheduling=runner.scheduling)

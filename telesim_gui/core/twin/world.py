@@ -29,11 +29,15 @@ class TwinState:
 
 class TwinWorld:
     def __init__(self, profile: RobotProfile, urdf_path: Path, *, decor: bool = False,
-                 on_connect: Callable[[int], None] | None = None, implicit_cylinders: bool = False):
+                 on_connect: Callable[[int], None] | None = None, implicit_cylinders: bool = False,
+                 visuals: bool = False):
         """`on_connect(cid)` runs before anything is built: the EGL renderer plugin draws only
         the bodies created after it was loaded, so the renderer loads it there.
         `implicit_cylinders`: keep URDF cylinders as cylinders (PyBullet otherwise meshes them,
-        and a meshed shape cannot be copied into another world, as the task's physics does)."""
+        and a meshed shape cannot be copied into another world, as the task's physics does).
+        `visuals`: load the robot's visual meshes; only a world that is drawn needs them. A DIRECT
+        client otherwise converts them for its built-in TinyRenderer: 69 MB per copy of Baxter,
+        and the app keeps four copies (window, pipeline, the task's physics, renderer)."""
         self.profile = profile
         self.cid = p.connect(p.DIRECT)
         if on_connect is not None:
@@ -46,7 +50,8 @@ class TwinWorld:
                 basePosition=base.xyz,
                 baseOrientation=quat_from_rpy(base.rpy).tolist(),
                 useFixedBase=True,
-                flags=p.URDF_USE_INERTIA_FROM_FILE | (p.URDF_USE_IMPLICIT_CYLINDER if implicit_cylinders else 0),
+                flags=(p.URDF_USE_INERTIA_FROM_FILE | (p.URDF_USE_IMPLICIT_CYLINDER if implicit_cylinders else 0)
+                       | (0 if visuals else p.URDF_IGNORE_VISUAL_SHAPES)),
                 physicsClientId=self.cid,
             )
         self.joint_index: dict[str, int] = {}
@@ -59,7 +64,8 @@ class TwinWorld:
             self.link_index[link] = i
             if jtype != p.JOINT_FIXED:
                 self.movable.append(name)
-        self._colour_links()
+        if visuals:
+            self._colour_links()
         self.arm_indices = [self.joint_index[n] for n in profile.arm.joint_names]
         self.gripper_indices = [self.joint_index[j.name] for j in profile.gripper.joints]
         self.scene = TaskScene(self.cid, profile, decor=decor)

@@ -18,7 +18,7 @@ POLL_MS = 250  # 4 Hz: slow enough to read a number, fast enough to see a hold c
 ROWS = (("running", "Pipeline"), ("rate", "Rate"), ("cycle", "Cycle time p99"),
         ("latency", "Latency p50 / p99"), ("engaged", "Clutch"), ("estop", "E-stop"),
         ("holds", "Holds"), ("hold_reason", "Holding because"), ("rejected", "Rejected samples"),
-        ("watchdog", "Watchdog"), ("overruns", "Overruns"))
+        ("watchdog", "Watchdog"), ("overruns", "Overruns"), ("scheduling", "Scheduling"))
 ALARM = "color: #b00020; font-weight: bold;"
 
 
@@ -48,6 +48,7 @@ def describe(s: PipelineStatus) -> dict[str, tuple[str, bool]]:
         "watchdog": (s.watchdog + (f" ({s.watchdog_trips} trips)" if s.watchdog_trips else ""),
                      s.watchdog == "tripped"),
         "overruns": (str(s.overruns), False),
+        "scheduling": (s.scheduling or "—", False),
     }
 
 

@@ -13,7 +13,7 @@ def test_every_number_of_a_status_is_shown(qtbot):
     status = PipelineStatus(running=True, rate_hz=499.6, cycle_p99_ms=0.84, latency_p50_ms=3.21,
                             latency_p99_ms=7.5, engaged=False, estopped=True, hold_reason="E-stop",
                             holds=12, rejected={"nan": 3, "jump": 7, "tracking_lost": 0}, watchdog="tripped",
-                            watchdog_trips=2, overruns=4)
+                            watchdog_trips=2, overruns=4, scheduling="real-time priority (SCHED_FIFO 40)")
     panel = show(qtbot, PipelinePanel(lambda: status))
     assert panel.text("rate") == "500 Hz"
     assert panel.text("cycle") == "0.84 ms"
@@ -23,6 +23,7 @@ def test_every_number_of_a_status_is_shown(qtbot):
     assert panel.text("rejected") == "jump 7, nan 3"  # worst first, only reasons that occurred
     assert panel.text("watchdog") == "tripped (2 trips)"
     assert panel.text("overruns") == "4"
+    assert panel.text("scheduling") == "real-time priority (SCHED_FIFO 40)"
     assert panel.text("estop") == "LATCHED"
     assert panel.values["estop"].styleSheet() == ALARM
     assert panel.values["holds"].styleSheet() == ""
