@@ -48,3 +48,7 @@ chmod 644 "$DESKTOP"
 refresh_menus
 echo "installed $APP_DIR; menu entry $DESKTOP"
 echo "from a terminal: $APP_DIR/telesim-gui (add $APP_DIR to PATH for \`telesim-gui robots\` etc.)"
+if [ "$(id -u)" != 0 ] && [ "$(ulimit -r)" = 0 ]; then
+  # Optional, needs root once: without it the motion loop runs at ordinary priority.
+  echo "for real-time priority of the motion loop, see $HERE/telesim-realtime.conf"
+fi

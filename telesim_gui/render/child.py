@@ -32,7 +32,15 @@ from telesim_gui.render.scene_overlays import SceneOverlays
 MAIN, SECOND = "main", "second"
 
 RENDER_NICENESS = 15
-LLVMPIPE_THREADS = 1
+# Rasteriser threads beside a real-time loop, and beside an ordinary one (measured on Baxter's
+# 42k triangles, 640×480: 21.7 ms a frame with one thread, 16.5 ms with two).
+LLVMPIPE_THREADS_BESIDE_RT, LLVMPIPE_THREADS = 2, 1
+
+
+def llvmpipe_threads() -> int:
+    from telesim_gui.core.motion import realtime
+
+    return LLVMPIPE_THREADS_BESIDE_RT if realtime.permitted() else LLVMPIPE_THREADS
 
 
 @dataclass
@@ -111,10 +119,11 @@ def main(ref: str, ring_name: str, prefer: str, max_fps: float, on_change_only: 
     # 2-core PC the scheduler should take the renderer's time first (a frame late, not a cycle).
     with contextlib.suppress(OSError, AttributeError):  # no nice() on Windows
         os.nice(RENDER_NICENESS)
-    # Mesa's software rasteriser spreads a frame over every core by default; on 2 cores that
-    # takes the pipeline's core too. One thread draws as fast here (the cost is per triangle,
-    # on its main thread) and leaves the other core alone. Must be set before Mesa loads.
-    os.environ.setdefault("LP_NUM_THREADS", str(LLVMPIPE_THREADS))
+    # Mesa's software rasteriser spreads a frame over every core by default. On 2 cores that
+    # takes the pipeline's core too, unless its loop runs at real-time priority, which no
+    # ordinary thread can preempt; this account may promote a thread exactly when the pipeline's
+    # process (the same account) may. Must be set before Mesa loads.
+    os.environ.setdefault("LP_NUM_THREADS", str(llvmpipe_threads()))
     if not os.environ.get("TELESIM_RENDER_VERBOSE"):
         quiet = os.open(os.devnull, os.O_WRONLY)
         for fd in (1, 2):  # C libraries chatter here (GL banners); the parent gets messages instead

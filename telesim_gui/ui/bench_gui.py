@@ -4,7 +4,7 @@ It opens the main window on a profile, drives the pipeline with a built-in scrip
 the twin moves every cycle and the renderer has a new scene to draw all the time), and reports:
 painted frames per second, event-loop stall p99/max, the pipeline's rate and cycle p99 while the
 GUI runs, resident memory (the app plus its renderer process), and — in the same run, for the
-same scene and size — the frame rate TinyRenderer gives.
+same scene and size — the frame rates the app's renderer and TinyRenderer give with no frame cap.
 """
 
 from __future__ import annotations
@@ -22,7 +22,8 @@ from telesim_gui.ui.main_window import RENDER_SIZE, MainWindow
 
 PROBE_MS = 5  # the stall probe's period: a gap beyond it is time the event loop was busy
 READY_TIMEOUT_S = 120
-TINY_SECONDS = 6.0
+COMPARE_SECONDS = 6.0
+UNCAPPED_FPS = 1000.0
 
 
 def _rss_mb(pid: int | str = "self") -> float:
@@ -56,32 +57,36 @@ def _spin(app: QApplication, seconds: float, until=None) -> bool:
     return until is None
 
 
-def _tiny_fps(ref: str, app: QApplication, window: MainWindow, camera_view) -> dict:
-    """TinyRenderer drawing the same moving scene, at the same size, in place of the window's
-    renderer: the twin's states go to it instead (the window's renderer idles meanwhile), while
-    the window and the pipeline keep running as before — the same load, another renderer."""
-    tiny = RendererProcess(ref, *RENDER_SIZE, prefer="tiny", max_fps=120, on_change_only=True)
-    tiny.start()
+def _uncapped_fps(ref: str, app: QApplication, window: MainWindow, camera_view, prefer: str) -> dict:
+    """A renderer drawing the same moving scene, at the same size and with no frame cap, in place
+    of the window's renderer, which the caller has stopped (its markers alone would keep it
+    drawing): the twin's states go to this one instead, while the window and the pipeline keep
+    running as before — the same load, another renderer.
+
+    Both sides of the comparison are measured this way, one after the other: the window's own
+    renderer is capped at 60 fps (no screen shows more), which would cap the ratio too."""
+    other = RendererProcess(ref, *RENDER_SIZE, prefer=prefer, max_fps=UNCAPPED_FPS, on_change_only=False)
+    other.start()
     session = window.session
     try:
-        if not _spin(app, READY_TIMEOUT_S, lambda: tiny.wait_ready(0) or tiny.error):
-            return {"fps": float("nan"), "mean_ms": float("nan"), "error": "TinyRenderer did not start"}
-        if tiny.error:
-            return {"fps": float("nan"), "mean_ms": float("nan"), "error": tiny.error}
+        if not _spin(app, READY_TIMEOUT_S, lambda: other.wait_ready(0) or other.error):
+            return {"fps": float("nan"), "mean_ms": float("nan"), "error": f"the {prefer} renderer did not start"}
+        if other.error:
+            return {"fps": float("nan"), "mean_ms": float("nan"), "error": other.error}
         if camera_view is not None:
-            tiny.set_camera(camera_view)
-        session.state_changed.disconnect(window.renderer.set_state)
-        session.state_changed.connect(tiny.set_state)
+            other.set_camera(camera_view)
+        session.state_changed.connect(other.set_state)
         _spin(app, 1.0)
-        first = tiny.stats()["frames"]
+        first = other.stats()["frames"]
         start = time.monotonic()
-        _spin(app, TINY_SECONDS)
-        stats = tiny.stats()
-        return {"fps": (stats["frames"] - first) / (time.monotonic() - start), "mean_ms": stats["mean_ms"]}
+        _spin(app, COMPARE_SECONDS)
+        stats = other.stats()
+        return {"fps": (stats["frames"] - first) / (time.monotonic() - start), "mean_ms": stats["mean_ms"],
+                "renderer": other.renderer_detail}
     finally:
-        if session.state_changed.is_connected(tiny.set_state):
-            session.state_changed.disconnect(tiny.set_state)
-        tiny.stop()
+        if session.state_changed.is_connected(other.set_state):
+            session.state_changed.disconnect(other.set_state)
+        other.stop()
 
 
 def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "auto", script: str = "figure8",
@@ -156,16 +161,22 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid),
                        "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
         }
-        say("TinyRenderer on the same scene")
         view = None
         if window.session is not None:
             from telesim_gui.render import camera
 
             view = camera.preset(window.session.profile, window.view_box.currentText(), RENDER_SIZE[0] / RENDER_SIZE[1])
         ref = str(controller.loaded.path) if controller.loaded.origin == "file" else controller.loaded.label
-        tiny = _tiny_fps(ref, app, window, view)
+        kind = window.renderer.renderer or window.prefer_renderer
+        say(f"{window.renderer.renderer_detail}, uncapped, on the same scene")
+        window.session.state_changed.disconnect(window.renderer.set_state)
+        window.renderer.stop()  # its share of the cores goes to the renderer being timed
+        own = _uncapped_fps(ref, app, window, view, kind)
+        say("TinyRenderer, uncapped, on the same scene")
+        tiny = _uncapped_fps(ref, app, window, view, "tiny")
+        result["uncapped"] = own
         result["tiny"] = tiny
-        result["speedup_vs_tiny"] = result["rendered_fps"] / tiny["fps"] if tiny.get("fps") else float("nan")
+        result["speedup_vs_tiny"] = own["fps"] / tiny["fps"] if tiny.get("fps") and own.get("fps") else float("nan")
         return result
     finally:
         window.close()
@@ -184,6 +195,6 @@ def format_bench_gui(r: dict) -> str:
         f"{r['rss_mb']['renderer']:.0f} + pipeline {r['rss_mb']['pipeline']:.0f})",
         f"  CPU (% of one core): window {r['cpu_pct']['window']:.0f}, renderer {r['cpu_pct']['renderer']:.0f}, "
         f"pipeline {r['cpu_pct']['pipeline']:.0f}",
-        f"  TinyRenderer, same scene: {r['tiny'].get('fps', float('nan')):.1f} fps → "
-        f"{r['speedup_vs_tiny']:.1f}× with {r['renderer']}",
+        f"  same scene, no frame cap: {r['uncapped'].get('fps', float('nan')):.1f} fps with {r['renderer']}, "
+        f"{r['tiny'].get('fps', float('nan')):.1f} fps with TinyRenderer → {r['speedup_vs_tiny']:.1f}×",
     ])

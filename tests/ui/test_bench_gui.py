@@ -1,4 +1,5 @@
-"""bench-gui measures a real run: frames get painted, the pipeline runs, TinyRenderer is timed."""
+"""bench-gui measures a real run: frames get painted, the pipeline runs, and the app's renderer
+and TinyRenderer are each timed with no frame cap."""
 
 from __future__ import annotations
 
@@ -14,7 +15,10 @@ def test_bench_gui_reports_measured_figures(qapp, capsys):
     r = json.loads(out)
     assert r["painted_fps"] > 0 and r["rendered_fps"] > 0
     assert r["pipeline"]["rate_hz"] > 100  # it ran beside the GUI (the target is bench's to judge)
-    assert r["tiny"]["fps"] > 0 and r["speedup_vs_tiny"] > 0
+    assert r["tiny"]["fps"] > 0 and r["uncapped"]["fps"] > 0
+    assert r["speedup_vs_tiny"] == r["uncapped"]["fps"] / r["tiny"]["fps"]
+    assert "tiny" in r["tiny"]["renderer"].lower()
+    assert r["pipeline"]["scheduling"]  # how the loop was scheduled is part of the figures
     assert 50 < r["rss_mb"]["peak"] < 4000
     assert r["stall_ms"]["max"] >= r["stall_ms"]["p99"] >= 0
 

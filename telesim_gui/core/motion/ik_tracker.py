@@ -36,7 +36,6 @@ class IkTracker:
         self.position_error = 0.0
         self.angle_error = 0.0
         self.condition = 1.0
-        self._eye6 = np.eye(6)
 
     def track(self, q_seed, position, orientation) -> np.ndarray:
         q = np.array(q_seed, dtype=float)
@@ -49,15 +48,15 @@ class IkTracker:
             J = np.vstack([jl, ja * ROTATION_WEIGHT])
             e = np.concatenate([e_pos, e_rot * ROTATION_WEIGHT])
             # The singular values of J are the square roots of J·Jᵀ's eigenvalues, and J·Jᵀ (6×6)
-            # is needed anyway: half the cost of an SVD of J.
-            JJt = J @ J.T
-            ev = np.linalg.eigvalsh(JJt)
+            # is needed anyway: half the cost of an SVD of J. Its eigenvectors V also give the
+            # damped inverse, (J·Jᵀ + λ²)⁻¹ = V·diag(1/(σ² + λ²))·Vᵀ, without a second solve.
+            ev, V = np.linalg.eigh(J @ J.T)
             self.condition = float(np.sqrt(max(ev[-1], 0.0) / max(ev[0], 1e-24)))
             ramp = clip((self.condition - self.c_slow) / (self.c_stop - self.c_slow), 0.0, 1.0)
             lam2 = self.damping**2 + (ramp * self.singular_damping) ** 2
-            J_pinv = J.T @ np.linalg.inv(JJt + lam2 * self._eye6)
             pull = self.k_null * (self.kin.home - q)
-            dq = J_pinv @ e + pull - J_pinv @ (J @ pull)  # (I − J⁺J)·pull without the n×n matrix
+            # J⁺·e + (I − J⁺J)·pull = J⁺·(e − J·pull) + pull, without the n×n matrix
+            dq = J.T @ (V @ ((V.T @ (e - J @ pull)) / (ev + lam2))) + pull
             if self.joint_step_cap is not None:
                 worst = float(np.max(np.abs(dq) / self.joint_step_cap))
                 if worst > 1.0:

@@ -55,6 +55,9 @@ class PipelineRunner:
         self.started_at: float | None = None
         self.stopped_at: float | None = None
         self.realtime_priority = realtime_priority
+        # Set after every cycle: work that must share the interpreter with the loop (the window's
+        # snapshots) waits for it and runs in the gap before the next slot, not across a cycle.
+        self.cycle_done = threading.Event()
         self.realtime = False
         self.scheduling = "not started"  # how the loop's thread is scheduled, for people
 
@@ -129,6 +132,7 @@ class PipelineRunner:
                 for sink in sinks:
                     sink(cmd)
                 self.cycles += 1
+                self.cycle_done.set()
                 k += 1
         except Exception as exc:  # the loop must say why it stopped, not die silently
             self.error = f"{type(exc).__name__}: {exc}"

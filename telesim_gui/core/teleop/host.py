@@ -15,7 +15,8 @@ import time
 import traceback
 from multiprocessing import connection, parent_process
 
-SNAPSHOT_HZ = 60.0  # the window paints at ≤ 60 fps; each snapshot costs ~0.1 ms of lock
+SNAPSHOT_HZ = 60.0  # the window paints at ≤ 60 fps; each snapshot costs ~0.2 ms of lock
+CYCLE_WAIT_S = 0.01  # a stopped or stalled loop must not stop the snapshots (they carry its error)
 
 
 def _resolve(controller, path: str):
@@ -78,7 +79,13 @@ def serve(ref: str, conn: connection.Connection, settings=None) -> None:
     seen = task_seen = 0
     period = 1.0 / SNAPSHOT_HZ
     try:
+        cycle_done = controller.runner.cycle_done
         while not stop.is_set() and (parent is None or parent.is_alive()):
+            # Right after a cycle: taking and pickling a snapshot holds the interpreter ~0.2 ms,
+            # which fits in the gap before the next slot; begun at any moment, it would often
+            # land inside a cycle and stretch it (the loop waits for the lock).
+            cycle_done.clear()
+            cycle_done.wait(CYCLE_WAIT_S)
             snap = take(controller, seen, task_seen)
             seen, task_seen = snap.telemetry_total, snap.task_events_total
             send(("snapshot", snap))

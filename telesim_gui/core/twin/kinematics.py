@@ -1,8 +1,9 @@
 """Forward kinematics of the TCP and a damped-least-squares IK on the twin's robot.
 
 PyBullet's own calculateInverseKinematics targets a link frame, ignores the profile's TCP offset
-and treats joint limits loosely; damped least squares on calculateJacobian keeps the TCP offset
-exact, clamps to the profile's limits every step and stays finite near singularities.
+and treats joint limits loosely; damped least squares on the TCP's Jacobian (from the joints'
+frames) keeps the TCP offset exact, clamps to the profile's limits every step and stays finite
+near singularities.
 """
 
 from __future__ import annotations
@@ -44,6 +45,12 @@ class ArmKinematics:
         self.offset_q = quat_from_rpy(arm.tcp_offset.rpy)
         self.dof_order = world.movable
         self.arm_columns = [self.dof_order.index(n) for n in arm.joint_names]
+        # The Jacobian is built from the arm joints' frames: each joint's axis and origin, read in
+        # one getLinkStates call.
+        info = [p.getJointInfo(world.robot, j, physicsClientId=self.cid) for j in world.arm_indices]
+        self._axes = [tuple(float(v) for v in i[13]) for i in info]
+        self._prismatic = [i[2] == p.JOINT_PRISMATIC for i in info]
+        self._frame_links = [*world.arm_indices, self.tcp_index]
 
     def set_limits(self, arm, margin: float) -> None:
         """The joint range IK may use: the profile's limits less the margin (edited live)."""
@@ -66,7 +73,43 @@ class ArmKinematics:
         return pos, quat_multiply(link_q, self.offset_q)
 
     def jacobian(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(linear 3×n, angular 3×n, tcp position, tcp quaternion) at q."""
+        """(linear 3×n, angular 3×n, tcp position, tcp quaternion) at q.
+
+        Column i is zᵢ × (tcp − oᵢ) and zᵢ for a revolute joint (axis zᵢ through origin oᵢ), zᵢ
+        and 0 for a prismatic one. Worked out here in plain floats from one getLinkStates call:
+        calculateJacobian differentiates the whole body (19 joints on Baxter) and needs every
+        joint's position read back first, twice the time (~90 against ~45 µs, 500 times a second).
+        Checked against calculateJacobian in the tests.
+        """
+        self._set(q)
+        states = p.getLinkStates(self.world.robot, self._frame_links, computeForwardKinematics=True,
+                                 physicsClientId=self.cid)
+        link_pos, link_q = states[-1][4], states[-1][5]
+        tcp = np.array(link_pos) + quat_to_matrix(link_q) @ self.offset
+        tx_, ty_, tz_ = float(tcp[0]), float(tcp[1]), float(tcp[2])
+        lin, ang = [], []
+        for state, (ax, ay, az), prismatic in zip(states, self._axes, self._prismatic, strict=False):
+            # (states has the TCP's link last, beyond the joints: strict=False on purpose.)
+            # PyBullet gives the axis in the child link's inertial frame (state[1]: Baxter's are
+            # turned against its link frames); the link frame's origin (state[4]) is on the axis.
+            (ox, oy, oz), (x, y, z, w) = state[4], state[1]
+            # The axis in the world: v + 2w(u×v) + 2u×(u×v) for the unit quaternion (u, w).
+            cx, cy, cz = 2 * (y * az - z * ay), 2 * (z * ax - x * az), 2 * (x * ay - y * ax)
+            zx = ax + w * cx + (y * cz - z * cy)
+            zy = ay + w * cy + (z * cx - x * cz)
+            zz = az + w * cz + (x * cy - y * cx)
+            if prismatic:
+                lin.append((zx, zy, zz))
+                ang.append((0.0, 0.0, 0.0))
+            else:
+                rx, ry, rz = tx_ - ox, ty_ - oy, tz_ - oz
+                lin.append((zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx))
+                ang.append((zx, zy, zz))
+        return np.array(lin).T, np.array(ang).T, tcp, quat_multiply(link_q, self.offset_q)
+
+    def jacobian_from_bullet(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """(linear, angular) from PyBullet's calculateJacobian: the reference jacobian() is tested
+        against."""
         self._set(q)
         state = p.getLinkState(self.world.robot, self.tcp_index, computeForwardKinematics=True, physicsClientId=self.cid)
         com_pos, com_q, link_pos, link_q = map(np.array, (state[0], state[1], state[4], state[5]))
@@ -80,7 +123,7 @@ class ArmKinematics:
         lin, ang = p.calculateJacobian(self.world.robot, self.tcp_index, local.tolist(), positions, zeros, zeros,
                                        physicsClientId=self.cid)
         cols = self.arm_columns
-        return np.array(lin)[:, cols], np.array(ang)[:, cols], tcp, quat_multiply(link_q, self.offset_q)
+        return np.array(lin)[:, cols], np.array(ang)[:, cols]
 
     def _task(self, q, target, orientation, approach):
         """Stacked task Jacobian and error at q, with the position and angle errors to report."""
