@@ -106,8 +106,7 @@ def _changed(a, b, threshold: int = 24) -> np.ndarray:
 def test_draws_a_real_picture(twin):
     profile, _, scene = twin
     image = _gl(scene, profile)
-    assert image.shape == (H, W, 4) and image.dtype == np.int16
-    assert (image[..., 3] == 255).all()
+    assert image.shape == (H, W, 3) and image.dtype == np.int16
     assert image[..., :3].std() > 10, "a uniform picture"
     assert len(np.unique(image[..., :3].reshape(-1, 3), axis=0)) > 50
 
@@ -142,7 +141,7 @@ def test_two_sizes_in_turn(twin):
     view = preset(profile, aspect=W / H)
     small = scene.render(view.view_matrix(), view.projection_matrix(2.0), 80, 40)
     full = scene.render(*_matrices(profile), W, H)
-    assert small.shape == (40, 80, 4) and full.shape == (H, W, 4)
+    assert small.shape == (40, 80, 3) and full.shape == (H, W, 3)
 
 
 # --- bodies added later, translucency, hiding ---------------------------------------------------

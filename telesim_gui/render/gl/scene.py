@@ -164,7 +164,10 @@ class GLScene:
         return self.targets[(width, height)]
 
     def render(self, view_matrix, projection_matrix, width: int, height: int) -> np.ndarray:
-        """The picture as an HxWx4 uint8 array, top row first as getCameraImage gives it.
+        """The picture as an HxWx3 uint8 array, top row first as getCameraImage gives it.
+
+        RGB, not RGBA: the frame ring and the window keep three channels, and dropping the fourth
+        from a flipped RGBA copy cost 1.5 ms a frame (a contiguous flip of RGB: 0.03 ms).
 
         The matrices are PyBullet's (16 floats, column-major), e.g. CameraView.view_matrix().
         """
@@ -196,7 +199,7 @@ class GLScene:
             ctx.depth_mask = False  # translucent shapes hide nothing, not even each other
             self._draw(see_through)
             ctx.depth_mask = True
-        pixels = np.frombuffer(target.read(components=4), np.uint8).reshape(height, width, 4)
+        pixels = np.frombuffer(target.read(components=3), np.uint8).reshape(height, width, 3)
         return pixels[::-1]  # GL counts rows from the bottom
 
     def _draw(self, items) -> None:
