@@ -50,3 +50,67 @@ def test_it_predicts_how_the_tcp_moves(kin):
             (p_lo, o_lo), (p_hi, o_hi) = kin.tcp_pose(lo), kin.tcp_pose(hi)
             assert np.allclose((p_hi - p_lo) / (2 * eps), lin[:, i], atol=2e-3)
             assert np.allclose(rotation_error(o_lo, o_hi) / (2 * eps), ang[:, i], atol=2e-3)
+
+
+RAIL_ARM = """<?xml version="1.0"?>
+<robot name="rail_arm">
+  <link name="base"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="rail" type="prismatic"><parent link="base"/><child link="carriage"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0.3"/><axis xyz="1 0 0"/><limit lower="-0.5" upper="0.5" effort="1" velocity="1"/></joint>
+  <link name="carriage"><inertial><origin xyz="0.02 0 0.01" rpy="0.4 -0.2 0.7"/><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.2" izz="0.3" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.1 0.1 0.05"/></geometry></collision></link>
+  <joint name="turn" type="revolute"><parent link="carriage"/><child link="upper"/>
+    <origin xyz="0 0 0.05" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <link name="upper"><inertial><origin xyz="0 0 0.15" rpy="0 0.5 0"/><mass value="1"/>
+    <inertia ixx="0.1" iyy="0.1" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0 0 0.15"/><geometry><cylinder radius="0.03" length="0.3"/></geometry></collision></link>
+  <joint name="lift" type="revolute"><parent link="upper"/><child link="tool"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <link name="tool"><inertial><origin xyz="0.1 0 0" rpy="-0.3 0 0.2"/><mass value="0.5"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><origin xyz="0.1 0 0"/><geometry><box size="0.2 0.04 0.04"/></geometry></collision></link>
+</robot>
+"""
+
+
+def test_a_prismatic_joint_moves_the_tcp_along_its_axis(tmp_path):
+    """Neither built-in arm has a prismatic joint (a linear rail has): an arm with one, and
+    inertial frames turned against every link frame."""
+    from types import SimpleNamespace
+
+    from telesim_gui.core.twin.bullet import p
+
+    urdf = tmp_path / "rail_arm.urdf"
+    urdf.write_text(RAIL_ARM)
+    cid = p.connect(p.DIRECT)
+    try:
+        robot = p.loadURDF(str(urdf), useFixedBase=True, physicsClientId=cid)
+        joint_index, link_index = {}, {"base": -1}
+        for i in range(p.getNumJoints(robot, physicsClientId=cid)):
+            info = p.getJointInfo(robot, i, physicsClientId=cid)
+            joint_index[info[1].decode()] = i
+            link_index[info[12].decode()] = i
+        names = ["rail", "turn", "lift"]
+        arm_indices = [joint_index[n] for n in names]
+        joints = [SimpleNamespace(name=n, lower=lo, upper=hi) for n, lo, hi in
+                  zip(names, (-0.5, -3, -2), (0.5, 3, 2), strict=True)]
+        arm = SimpleNamespace(joints=joints, joint_names=names, home=[0.1, 0.2, 0.3], tcp_link="tool",
+                              tcp_offset=SimpleNamespace(xyz=(0.2, 0.0, 0.01), rpy=(0.0, 0.1, 0.0)))
+        world = SimpleNamespace(
+            cid=cid, robot=robot, joint_index=joint_index, link_index=link_index, movable=names,
+            arm_indices=arm_indices, profile=SimpleNamespace(arm=arm, safety=SimpleNamespace(joint_margin=0.0)),
+            set_arm=lambda q: p.resetJointStatesMultiDof(robot, arm_indices, [[float(v)] for v in q],
+                                                         physicsClientId=cid),
+            link_pose=lambda link: tuple(np.array(v) for v in p.getLinkState(
+                robot, link_index[link], computeForwardKinematics=True, physicsClientId=cid)[4:6]))
+        kin = ArmKinematics(world)
+        assert kin._prismatic == [True, False, False]
+        # Finite differences only: on this arm PyBullet's calculateJacobian is off by up to half
+        # on the revolute columns (the differences say so), so it cannot be the reference here.
+        test_it_predicts_how_the_tcp_moves(kin)
+        lin, ang, _, _ = kin.jacobian(np.array([0.1, 0.2, 0.3]))
+        assert np.allclose(ang[:, 0], 0.0)  # sliding turns nothing
+        assert np.isclose(np.linalg.norm(lin[:, 0]), 1.0)  # and moves the TCP one for one
+    finally:
+        p.disconnect(cid)
