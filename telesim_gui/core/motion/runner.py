@@ -101,7 +101,7 @@ class PipelineRunner:
         self.realtime, self.scheduling = promote_current_thread(self.realtime_priority)
         # Whatever exists now (the twin, the profile, a window's widgets) lives as long as the
         # loop: frozen, a full collection no longer walks it inside a 2 ms cycle (6.6 ms for the
-        # 41 000 objects of a Baxter controller, measured; 0.01 ms once they are frozen).
+        # 41 000 objects of a Baxter controller, measured; under 0.01 ms once they are frozen).
         gc.freeze()
         step, sinks, clock, period = self.pipeline.step, self.sinks, self.clock, self.period
         start = self.started_at = clock()
