@@ -75,7 +75,11 @@ def test_the_latest_command_is_streamed_at_100hz_with_offsets(gripper, arduino):
 
 def test_position_and_load_are_read_back_per_finger(gripper, arduino):
     assert gripper.position_and_load() == (None, None)  # nothing heard yet
-    assert drive(gripper, GripperCommand(40.0, 30.0), lambda: near(gripper.position_and_load()[0], 40.0))
+    # Until each finger is there: the fingers move at the servos' speed, and the mean of the two
+    # can be within tolerance while one of them is still a step short (seen once in CI).
+    assert drive(gripper, GripperCommand(40.0, 30.0),
+                 lambda: all(near(f.position, 40.0) for f in gripper.fingers().values()))
+    assert near(gripper.position_and_load()[0], 40.0)
     assert gripper.position_and_load()[1] == 0.0  # open air: no load
     fingers = gripper.fingers()
     assert near(fingers["right"].position, 40.0) and near(fingers["left"].position, 40.0)
@@ -167,8 +171,12 @@ def test_offsets_change_live(gripper, arduino):
     gripper.set_offsets(left=25.0, right=5.0)
     assert drive(gripper, GripperCommand(50.0, 30.0),
                  lambda: arduino.commands()[-1][1:] == (ticks(55.0), ticks(75.0)))
-    assert drive(gripper, GripperCommand(50.0, 30.0), lambda: near(arduino.finger("left"), 75.0))
-    assert near(gripper.position_and_load()[0], 50.0)  # read back in the new offsets
+    assert drive(gripper, GripperCommand(50.0, 30.0),
+                 lambda: near(arduino.finger("left"), 75.0) and near(arduino.finger("right"), 55.0))
+    # Read back in the new offsets, finger by finger (the old ones would give 45 and 55: their
+    # mean is 50 either way). Waited for: a reading comes up to 10 ms after the move.
+    assert drive(gripper, GripperCommand(50.0, 30.0),
+                 lambda: all(near(f.position, 50.0) for f in gripper.fingers().values()))
     with pytest.raises(ValueError, match="left offset"):
         gripper.set_offsets(left=float("nan"))
 
