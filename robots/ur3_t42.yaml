@@ -68,6 +68,9 @@ controller_mapping:
   origin_offset: [0.0, 0.25, 0.0]
   scale: 1.0
 input_filter: {enabled: true, min_cutoff: 2.0, beta: 20.0, d_cutoff: 1.0}  # tuned with `telesim-gui bench`
+# The UR3's meshes look the same at 20 k triangles as at 40 k in the 640×480 view, and draw
+# ~30 % faster on a CPU rasteriser (Baxter's keep the 40 k default: they show holes below it).
+view: {triangle_budget: 20000}
 task:
   table: {center: [0.0, 0.25, -0.08], size: [1.49, 0.8, 0.08]}
   cube_size: 0.05

@@ -104,7 +104,7 @@ def _build_gl(profile, urdf_path):
     with CapturedOutput():  # URDF warnings
         world = TwinWorld(profile, urdf_path, decor=True, visuals=True)
     try:
-        return world, GLScene(world.cid)
+        return world, GLScene(world.cid, budget=profile.view.triangle_budget)
     except MeshUnavailable as exc:
         why = str(exc)
     except moderngl.Error as exc:

@@ -155,6 +155,10 @@ CASES = [
         r"valid number.*'fast'",
     ),
     Case("home-is-a-string", set_in("arm", "home", value="up"), F("arm.home"), r"valid list"),
+    Case("triangle-budget-too-small", set_in("view", "triangle_budget", value=10), F("view.triangle_budget"),
+         r"greater than or equal to 2000"),
+    Case("triangle-budget-not-a-number", set_in("view", "triangle_budget", value="lots"),
+         F("view.triangle_budget"), r"valid integer.*'lots'"),
     # unknown and missing keys
     Case("unknown-top-level-key", set_in("colour", value="red"), F("colour"), r"unknown key"),
     Case(

@@ -239,3 +239,26 @@ def test_a_mesh_it_cannot_read_falls_back_and_says_why(ur3_profile, monkeypatch)
     assert "OpenGL renderer unavailable: mesh file not found: " in detail
     with pytest.raises(RuntimeError, match="OpenGL renderer unavailable: mesh file not found"):
         backend.build_world(ur3_profile.profile, ur3_profile.urdf_path, "gl")
+
+
+def test_the_profile_sets_the_triangle_budget(private_dirs):
+    """The UR3's profile asks for 20 k triangles, and a profile of its own may ask for fewer."""
+    from telesim_gui.core.config.profile import View
+
+    loaded = load_profile("ur3_t42", deep=False)
+    assert loaded.profile.view.triangle_budget == 20_000
+    drawn, said = {}, {}
+    for budget in (20_000, 6_000):
+        profile = loaded.profile.model_copy(update={"view": View(triangle_budget=budget)})
+        with CapturedOutput():
+            world, scene, kind, detail = backend.build_world(profile, loaded.urdf_path, "gl")
+        try:
+            assert kind == "gl", detail
+            drawn[budget], said[budget] = scene.mesh_triangles, detail
+        finally:
+            scene.release()
+            world.close()
+    assert 19_000 < drawn[20_000] <= 20_400
+    assert "decimated to 20k triangles (of 69k)" in said[20_000]
+    # A small budget is approached, not met: no mesh is cut below a hundredth of itself.
+    assert drawn[6_000] < 0.6 * drawn[20_000]

@@ -132,6 +132,15 @@ class InputFilter(Section):
     d_cutoff: Positive = 1.0
 
 
+class View(Section):
+    """How the twin is drawn. The robot's visual meshes are decimated to `triangle_budget` for the
+    app's renderer (a CPU rasteriser on most lab PCs): more triangles than the 640×480 view can
+    show cost frame rate and buy nothing. Baxter's meshes show holes below ~40 k; the UR3 looks
+    the same at 20 k."""
+
+    triangle_budget: int = Field(40_000, ge=2_000, le=2_000_000)
+
+
 class RobotProfile(Section):
     schema_version: Literal[1] = SCHEMA_VERSION
     name: str = Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
@@ -144,6 +153,7 @@ class RobotProfile(Section):
     input_filter: InputFilter = InputFilter()
     task: TaskLayout
     outputs: Outputs = Outputs()
+    view: View = View()
     variants: dict[str, dict] = Field({}, description="named overlays deep-merged over this profile")
 
     @property
