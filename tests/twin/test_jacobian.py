@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from telesim_gui.core.config.registry import load_profile
+from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.kinematics import ArmKinematics
-from telesim_gui.core.twin.transforms import rotation_error
+from telesim_gui.core.twin.transforms import quat_to_matrix, rotation_error
 from telesim_gui.core.twin.world import TwinWorld
 
 
@@ -21,6 +22,21 @@ def kin(request):
     world.close()
 
 
+def bullet_jacobian(kin, q) -> tuple[np.ndarray, np.ndarray]:
+    """(linear, angular) at the TCP from PyBullet's calculateJacobian, the reference."""
+    kin.world.set_arm(q)
+    robot, cid = kin.world.robot, kin.cid
+    state = p.getLinkState(robot, kin.tcp_index, computeForwardKinematics=True, physicsClientId=cid)
+    com_pos, com_q, link_pos, link_q = map(np.array, (state[0], state[1], state[4], state[5]))
+    tcp = link_pos + quat_to_matrix(link_q) @ kin.offset
+    local = quat_to_matrix(com_q).T @ (tcp - com_pos)  # it wants the point in the COM frame
+    positions = [s[0] for s in p.getJointStates(robot, [kin.world.joint_index[n] for n in kin.dof_order],
+                                                physicsClientId=cid)]
+    zeros = [0.0] * len(positions)
+    lin, ang = p.calculateJacobian(robot, kin.tcp_index, local.tolist(), positions, zeros, zeros, physicsClientId=cid)
+    return np.array(lin)[:, kin.arm_columns], np.array(ang)[:, kin.arm_columns]
+
+
 def _configurations(kin, n=25):
     rng = np.random.default_rng(11)
     return [kin.home, *(rng.uniform(kin.lower, kin.upper) for _ in range(n))]
@@ -29,7 +45,7 @@ def _configurations(kin, n=25):
 def test_it_equals_pybullets_jacobian(kin):
     for q in _configurations(kin):
         lin, ang, tcp, quat = kin.jacobian(q)
-        ref_lin, ref_ang = kin.jacobian_from_bullet(q)
+        ref_lin, ref_ang = bullet_jacobian(kin, q)
         assert lin.shape == ref_lin.shape == (3, len(q))
         assert np.allclose(lin, ref_lin, atol=1e-6)
         assert np.allclose(ang, ref_ang, atol=1e-6)
@@ -78,8 +94,6 @@ def test_a_prismatic_joint_moves_the_tcp_along_its_axis(tmp_path):
     """Neither built-in arm has a prismatic joint (a linear rail has): an arm with one, and
     inertial frames turned against every link frame."""
     from types import SimpleNamespace
-
-    from telesim_gui.core.twin.bullet import p
 
     urdf = tmp_path / "rail_arm.urdf"
     urdf.write_text(RAIL_ARM)

@@ -107,24 +107,6 @@ class ArmKinematics:
                 ang.append((zx, zy, zz))
         return np.array(lin).T, np.array(ang).T, tcp, quat_multiply(link_q, self.offset_q)
 
-    def jacobian_from_bullet(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """(linear, angular) from PyBullet's calculateJacobian: the reference jacobian() is tested
-        against."""
-        self._set(q)
-        state = p.getLinkState(self.world.robot, self.tcp_index, computeForwardKinematics=True, physicsClientId=self.cid)
-        com_pos, com_q, link_pos, link_q = map(np.array, (state[0], state[1], state[4], state[5]))
-        tcp = link_pos + quat_to_matrix(link_q) @ self.offset
-        # calculateJacobian wants the point in the link's centre-of-mass frame.
-        local = quat_to_matrix(com_q).T @ (tcp - com_pos)
-        joint_states = p.getJointStates(self.world.robot, [self.world.joint_index[n] for n in self.dof_order],
-                                        physicsClientId=self.cid)
-        positions = [s[0] for s in joint_states]
-        zeros = [0.0] * len(positions)
-        lin, ang = p.calculateJacobian(self.world.robot, self.tcp_index, local.tolist(), positions, zeros, zeros,
-                                       physicsClientId=self.cid)
-        cols = self.arm_columns
-        return np.array(lin)[:, cols], np.array(ang)[:, cols]
-
     def _task(self, q, target, orientation, approach):
         """Stacked task Jacobian and error at q, with the position and angle errors to report."""
         jl, ja, pos, quat = self.jacobian(q)
