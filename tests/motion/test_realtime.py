@@ -70,7 +70,7 @@ def test_a_refusal_says_how_to_allow_it(monkeypatch):
     assert "not permitted" in text and "rtprio" in text and realtime.ENV_PRIORITY in text
 
 
-def test_the_runner_reports_how_its_loop_is_scheduled(pipeline, monkeypatch):
+def test_the_runner_reports_how_its_loop_is_scheduled(pipeline):
     pipeline.reset()
     home = pipeline.kin.tcp_pose(pipeline.kin.home)
     source = open_source("script:figure8", pipeline.profile, home)

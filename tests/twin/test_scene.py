@@ -98,3 +98,17 @@ def test_real_robot_meshes_are_loaded(world):
     shapes = p.getVisualShapeData(world.robot, physicsClientId=world.cid)
     mesh_files = {s[4].decode() for s in shapes if s[2] == p.GEOM_MESH}
     assert any("example-robot-data" in f for f in mesh_files)
+
+
+def test_only_a_drawn_world_loads_the_robots_visual_meshes():
+    """Visual meshes cost 69 MB per copy of Baxter; only the renderer's world asks for them.
+    PyBullet then reports the collision shapes as the visual ones."""
+    loaded = load_profile("ur3_t42", deep=False)
+
+    def mesh_files(**kw):
+        with TwinWorld(loaded.profile, loaded.urdf_path, **kw) as w:
+            return {s[4].decode() for s in p.getVisualShapeData(w.robot, physicsClientId=w.cid) if s[2] == p.GEOM_MESH}
+
+    plain, drawn = mesh_files(), mesh_files(visuals=True)
+    assert plain and all("/collision/" in f for f in plain)
+    assert drawn and all("/visual/" in f for f in drawn)

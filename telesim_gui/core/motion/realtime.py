@@ -16,6 +16,7 @@ says so once; on Windows and macOS this is a no-op with the same kind of message
 from __future__ import annotations
 
 import os
+import threading
 
 DEFAULT_PRIORITY = 40  # mid-range: above ordinary work, below the kernel's own IRQ threads
 ENV_PRIORITY = "TELESIM_RT_PRIORITY"  # 0 turns it off (a shared machine, a debugger)
@@ -54,8 +55,6 @@ def promote_current_thread(priority: int | None = None) -> tuple[bool, str]:
 
 def permitted(priority: int | None = None) -> bool:
     """Whether a thread of this process may be promoted (tried on a short-lived thread)."""
-    import threading
-
     result: list[bool] = []
     probe = threading.Thread(target=lambda: result.append(promote_current_thread(priority)[0]),
                              name="realtime-probe", daemon=True)
