@@ -176,7 +176,7 @@ def test_garbage_from_the_robot_is_counted_and_the_link_lives_on():
 def test_datagrams_from_anyone_but_the_robot_are_not_taken(robot, output):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as stranger:
         assert wait_until(lambda: output.reported_joints() is not None)
-        port = output._sock.getsockname()[1]
+        port = output.local_address[1]
         for _ in range(20):
             stranger.sendto(json.dumps({"type": "joints", "t": 1e9, "q": [3.0] * 6}).encode(), ("127.0.0.1", port))
         time.sleep(0.1)

@@ -9,6 +9,7 @@ import json
 import math
 import random
 import socket
+import threading
 import time
 from collections import Counter
 
@@ -224,7 +225,7 @@ def test_close_is_prompt_and_frees_the_port():
     src.connect()
     host, port = src.address
     assert host == LOOPBACK and port != 0
-    thread = src._thread
+    (thread,) = [t for t in threading.enumerate() if t.name == f"pose {src.name}"]  # its receiver
     started = time.monotonic()
     src.close()
     assert time.monotonic() - started < 1.0
@@ -548,7 +549,7 @@ def test_fuzz_hostile_traffic_never_becomes_a_sample(source, send):
             seen += 1
 
     status = source.status()
-    assert source._thread.is_alive() and status.state == "connected"
+    assert any(t.name == f"pose {source.name}" for t in threading.enumerate()) and status.state == "connected"
     assert status.last_error is None
     # Every datagram is accounted for: followed, dropped for a reason, or skipped because a
     # newer one waited behind it (never parsed, so its own reason is not known).

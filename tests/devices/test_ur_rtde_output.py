@@ -23,7 +23,7 @@ from telesim_gui.core.devices.registry import open_driver
 from telesim_gui.core.devices.ur import ur_rtde_output
 from telesim_gui.core.devices.ur.ur_rtde_output import UrRtdeOutput
 from telesim_gui.core.messages.command import GripperCommand, JointCommand
-from tests.support.fake_ur_rtde import FakeUrController, install
+from telesim_gui.testing.fake_ur_rtde import FakeUrController, install
 
 HOST = "10.0.0.5"
 DOCUMENTED_WATCHDOG_HZ = 10.0  # the robot stops within 100 ms of the last kick
@@ -341,9 +341,10 @@ def test_a_driver_that_dies_leaves_the_robot_stopped_by_the_watchdog(documented_
     # The process dies: its servo thread ends without a word to the controller (no servoStop,
     # no stopScript), as a SIGKILL would end it; the pipeline goes on sending into the void.
     monkeypatch.setattr(out, "_shut", lambda *args: None)
+    (servo,) = [t for t in threading.enumerate() if t.name == f"servoJ {out.name}"]
     out._stop.set()
-    out._thread.join(3.0)
-    assert not out._thread.is_alive()
+    servo.join(3.0)
+    assert not servo.is_alive()
     assert wait_until(lambda: controller.watchdog_stops, timeout=10.0)
     (stop,) = controller.watchdog_stops
     names = controller.names()

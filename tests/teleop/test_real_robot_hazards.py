@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from telesim_gui.core.teleop.commands import ApplyLimits
-from telesim_gui.core.teleop.robot_feed import START_TOLERANCE_RAD
+from telesim_gui.core.rig.robot_feed import START_TOLERANCE_RAD
 from telesim_gui.core.teleop.snapshot import take
 from tests.support import standin_robot
 from tests.support.standin_robot import StandInRobot

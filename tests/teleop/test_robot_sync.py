@@ -11,7 +11,7 @@ import pytest
 
 from telesim_gui.core.devices import registry
 from telesim_gui.core.devices.robot_output import RobotOutput
-from telesim_gui.core.teleop.robot_sync import RobotSync
+from telesim_gui.core.rig.robot_sync import RobotSync
 
 NAMES = ["a", "b", "c"]
 

@@ -15,10 +15,10 @@ import pytest
 
 from telesim_gui.core.devices.ros import bridge, robot_output
 from telesim_gui.core.devices.ros.robot_output import RosRobotOutput
-from telesim_gui.core.teleop import robot_sync
-from telesim_gui.core.teleop.robot_sync import STALE_S
+from telesim_gui.core.rig import robot_sync
+from telesim_gui.core.rig.robot_sync import STALE_S
+from telesim_gui.testing.rosbridge_server import RosbridgeServer
 from tests.support.ros_arm import RosArm
-from tests.support.rosbridge_server import RosbridgeServer
 from tests.support.send_log import SendLog
 from tests.support.session_moves import (
     cycle_cap,

@@ -16,9 +16,9 @@ import pytest
 from telesim_gui.core.devices import registry
 from telesim_gui.core.devices.ur import ur_rtde_output
 from telesim_gui.core.devices.ur.ur_rtde_output import UrRtdeOutput
-from telesim_gui.core.teleop import robot_sync
-from telesim_gui.core.teleop.robot_sync import STALE_S
-from tests.support.fake_ur_rtde_stream import StreamingUrController, install
+from telesim_gui.core.rig import robot_sync
+from telesim_gui.core.rig.robot_sync import STALE_S
+from telesim_gui.testing.fake_ur_rtde_stream import StreamingUrController, install
 from tests.support.send_log import SendLog
 from tests.support.session_moves import (
     cycle_cap,

@@ -3,6 +3,7 @@ same through the naive baseline, each audited independently (docs/bench-json.md)
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,9 +13,9 @@ from telesim_gui.core.bench.baseline import NaiveBaseline
 from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.devices.scripts.source import ScriptedSource
 from telesim_gui.core.devices.scripts.trajectories import SCRIPTS
-from telesim_gui.core.devices.sources import open_source
-from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
 from telesim_gui.core.motion.runner import PipelineRunner
+from telesim_gui.core.rig.build import open_rig
+from telesim_gui.core.rig.plan import RigPlan
 from telesim_gui.core.twin.transforms import angle_between
 
 SETTLE_S = 1.0  # tracking figures start after the first second of a reachable script
@@ -32,19 +33,20 @@ class Run:
 
 
 def run_script(loaded: LoadedProfile, name: str, duration: float, rate_hz: float, baseline: bool) -> Run:
-    engine = NaiveBaseline(loaded, rate_hz) if baseline else MotionPipeline(loaded, PipelineSettings(rate_hz=rate_hz))
-    home_p, home_q = engine.kin.tcp_pose(np.array(loaded.profile.arm.home, float))
-    source = open_source(f"script:{name}", loaded.profile, (home_p, home_q))
     commands: list = []
-    runner = PipelineRunner(engine, source, sinks=[commands.append])
-    source.connect()
-    runner.run_for(duration)
-    rejected = 0 if baseline else sum(v for k, v in engine.guard.counts.items() if k != "jump")
-    holds = 0 if baseline else engine.counters.holds
-    engine.close()
+    with ExitStack() as stack:
+        engine = NaiveBaseline(loaded, rate_hz) if baseline else None
+        if engine is not None:
+            stack.callback(engine.close)
+        rig = open_rig(loaded, RigPlan(rate_hz=rate_hz, source=f"script:{name}", output=None, gripper=None),
+                       stack, engine=engine, release=commands.append)
+        runner, engine = rig.runner, rig.pipeline
+        runner.run_for(duration)
+        rejected = 0 if baseline else sum(v for k, v in engine.guard.counts.items() if k != "jump")
+        holds = 0 if baseline else engine.counters.holds
     if runner.error:
         raise RuntimeError(f"the {'baseline' if baseline else 'pipeline'} stopped on {name}: {runner.error}")
-    return Run(name, runner, source, commands, rejected, holds)
+    return Run(name, runner, rig.source, commands, rejected, holds)
 
 
 def _pct(values, q) -> float:

@@ -88,6 +88,15 @@ class RobotOutput(OutputLink, abc.ABC):
             return OutputStatus(self._state, self._rate.rate(), self._sent, self._last_error, dict(self._counts))
 
 
+class JointsWithArrival:
+    """For drivers that keep each joint state with its arrival time and override
+    reported_state(): the joints alone follow from it, aged the same way."""
+
+    def reported_joints(self) -> np.ndarray | None:
+        state = self.reported_state()
+        return None if state is None else state[0]
+
+
 class SimRobotOutput(RobotOutput):
     """A stand-in for a robot controller (none can run here): it follows each command with a
     first-order lag, as a servo loop would, and reports where it is."""

@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.driver import DriverContext
 from telesim_gui.core.devices.pose_source import PoseSource
 from telesim_gui.core.messages.sample import PoseSample
@@ -48,25 +49,20 @@ class VirtualController(PoseSource):
         self._grip = 0.0
         self._engage = False
         self._period = 1.0 / rate_hz
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker = DeviceThread()
+        self._stop = self._worker.stopping  # what the thread waits on
         self._t0 = time.monotonic()
 
     # --- PoseSource ---
     def connect(self) -> None:
-        if self._thread is not None and self._thread.is_alive():
+        if self._worker.running:
             return
         self._reset()
-        self._stop.clear()
         self._set_state("connected")
-        self._thread = threading.Thread(target=self._run, name="virtual-controller", daemon=True)
-        self._thread.start()
+        self._worker.start(self._run, "virtual-controller")
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(1.0)
-            self._thread = None
+        self._worker.stop(timeout=1.0)
         self._set_state("disconnected")
 
     # --- what the window does with it ---
@@ -117,7 +113,7 @@ class VirtualController(PoseSource):
 
     # --- the stream ---
     def _emit(self) -> None:
-        if self._thread is None:
+        if not self._worker.started:
             return  # not connected: nothing is published
         with self._lock_pose:
             p, q, g, e = self._position.copy(), self._orientation.copy(), self._grip, self._engage

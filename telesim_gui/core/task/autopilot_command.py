@@ -13,6 +13,8 @@ and timing at 50 Hz, the cubes at 10 Hz, every logged event.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,9 +45,12 @@ def _participant(journal, participant_id: str):
     return Participant(participant_id=participant_id, number=number, consent=True)
 
 
-def run(options: AutopilotOptions) -> int:
+def run(options: AutopilotOptions, should_stop: Callable[[], bool] = lambda: False) -> int:
+    """`should_stop()` True (a SIGTERM, say): the session ends there, its files written out whole."""
     from telesim_gui.core.config.problems import ProfileInvalid
     from telesim_gui.core.config.registry import DEFAULT_PROFILE, load_profile
+    from telesim_gui.core.rig.build import open_recorder
+    from telesim_gui.core.rig.plan import RigError
     from telesim_gui.core.study.journal import JournalUnreadable, StudyJournal
     from telesim_gui.core.study.protocol import Condition, Protocol
 
@@ -76,23 +81,18 @@ def run(options: AutopilotOptions) -> int:
     except ValueError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    recorder = None
-    if options.record:
-        from telesim_gui.core.recording.recorder import SessionRecorder
-
-        try:
-            recorder = SessionRecorder(options.record, {"robot": loaded.label, "source": "autopilot",
-                                                     "participant_id": participant.participant_id})
-        except OSError as exc:
-            journal.close()
-            print(f"{options.record}: cannot be written ({exc.strerror})", file=sys.stderr)
-            return EXIT_BAD_INPUT
-    with journal:
-        try:
-            code = _simulate(options, loaded, journal, protocol, participant, recorder)
-        finally:
-            if recorder:
-                recorder.close()
+    with ExitStack() as stack:  # the recording closes (with its summary) after the journal
+        recorder = None
+        if options.record:
+            try:
+                recorder = open_recorder(options.record, {"robot": loaded.label, "source": "autopilot",
+                                                          "participant_id": participant.participant_id}, stack)
+            except RigError as exc:
+                journal.close()
+                print(exc.message, file=sys.stderr)
+                return EXIT_BAD_INPUT
+        with journal:
+            code = _simulate(options, loaded, journal, protocol, participant, recorder, should_stop)
     if recorder:
         print(recorder.summary())
         if recorder.error:
@@ -101,7 +101,7 @@ def run(options: AutopilotOptions) -> int:
     return code
 
 
-def _simulate(options, loaded, journal, protocol, participant, recorder=None) -> int:
+def _simulate(options, loaded, journal, protocol, participant, recorder=None, should_stop=lambda: False) -> int:
     from telesim_gui.core.recording.taps import TaskTap, record_study_event
     from telesim_gui.core.study.export_journal import export_from_journal
     from telesim_gui.core.study.exports import write_csv
@@ -135,10 +135,13 @@ def _simulate(options, loaded, journal, protocol, participant, recorder=None) ->
     tap = TaskTap(recorder, loaded.profile.arm.joint_names) if recorder else None
     run = run_headless(loaded, options.minutes * 60.0, speed=options.speed, on_time=tick,
                        on_event=lambda e: log(e.kind, e.cube),
-                       on_intent=lambda i: log("reset") if i.kind == "reset" else None, on_step=tap)
-    now[0] = options.minutes * 60.0
+                       on_intent=lambda i: log("reset") if i.kind == "reset" else None, on_step=tap,
+                       should_stop=should_stop)
+    stopped = should_stop()
+    if not stopped:
+        now[0] = options.minutes * 60.0
     session.tick()  # the phase ends by itself at zero
-    session.close("autopilot run complete")
+    session.close("autopilot run stopped" if stopped else "autopilot run complete")
     written = export_from_journal(journal, options.out, source="auto", session_ids=[session.session_id])
     truth = options.out / "sessions" / session.session_id / "ground_truth.csv"
     write_csv(truth, ("t_s", "event", "cube"), [(f"{i.t:.3f}", i.kind, i.cube) for i in run.intended])

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 
 from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.messages.command import JointCommand
 from telesim_gui.core.messages.sample import PoseSample
 from telesim_gui.core.model.srdf import disabled_pairs
-from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
+from telesim_gui.core.motion.pipeline import MotionPipeline
+from telesim_gui.core.rig.build import build_pipeline
+from telesim_gui.core.rig.plan import RigPlan
 from telesim_gui.core.task.autopilot import Intent, TowerAutopilot
 from telesim_gui.core.task.detector import TaskEvent
 from telesim_gui.core.task.grasp_plan import GraspPlanner
@@ -67,51 +70,59 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
     (None: as fast as possible). Events and intents are handed over as they happen; `on_time(t)`
     is told the simulated time every 10 ms (a study session's clock follows it); `on_step` sees
     every cycle once the task has followed its command (the recorder's tap)."""
-    pipeline = MotionPipeline(loaded, PipelineSettings())
-    task = TaskTwin(loaded)
-    run = AutopilotRun()
-    pilot, world = build_autopilot(loaded, task, pipeline.kin.tcp_pose(pipeline.kin.home), task.reset_now,
-                                   lambda: pipeline.q)
+    with ExitStack() as stack:
+        pipeline = build_pipeline(loaded, RigPlan(source=None, output=None, gripper=None), stack)
+        task = TaskTwin(loaded)
+        stack.callback(task.close)
+        pilot, world = build_autopilot(loaded, task, pipeline.kin.tcp_pose(pipeline.kin.home), task.reset_now,
+                                       lambda: pipeline.q)
+        stack.callback(world.close)
+        run = AutopilotRun()
+        wall0 = time.perf_counter()
+        try:
+            _drive(run, pipeline, task, pilot, seconds, speed, on_event, on_intent, on_time, should_stop, on_step)
+        finally:
+            run.wall_s = time.perf_counter() - wall0
+            run.towers, run.gave_up, run.holds = pilot.towers, pilot.gave_up, pipeline.counters.holds
+            run.misses = list(pilot.misses)
+            run.unplanned = pilot.unplanned
+    return run
+
+
+def _drive(run: AutopilotRun, pipeline, task: TaskTwin, pilot: TowerAutopilot, seconds: float, speed,
+           on_event, on_intent, on_time, should_stop, on_step) -> None:
+    """One thread, in order each cycle: sample, pipeline step, physics, detector."""
     period = 1.0 / pipeline.settings.rate_hz
     every = max(int(round(pipeline.settings.rate_hz / SAMPLE_HZ)), 1)
     sample = None
     seen_intents, seen_events = 0, 0
     wall0 = time.perf_counter()
-    try:
-        for k in range(int(seconds * pipeline.settings.rate_hz)):
-            t = k * period
-            if on_time is not None and k % 5 == 0:
-                on_time(t)
-            if k % every == 0:
-                state = pilot.update(t, task.tcp_pose(), bound=pipeline.clutch.engaged)
-                sample = PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
-                                    grip=state.grip, engage=state.engage, frame="robot", received=t)
-            cmd = pipeline.step(sample, t)
-            task.follow(cmd)
-            if on_step is not None:
-                on_step(cmd, sample, pipeline, task)
-            seen_events = _hand_over(task, seen_events, run.detected, on_event)
-            for intent in pilot.intents[seen_intents:]:
-                run.intended.append(intent)
-                if on_intent:
-                    on_intent(intent)
-            seen_intents = len(pilot.intents)
-            if speed and k % 50 == 0:
-                ahead = t / speed - (time.perf_counter() - wall0)
-                if ahead > 0:
-                    time.sleep(ahead)
-            if k % 500 == 0 and should_stop():
-                break
-        run.simulated_s = t + period if seconds > 0 else 0.0
-    finally:
-        run.wall_s = time.perf_counter() - wall0
-        run.towers, run.gave_up, run.holds = pilot.towers, pilot.gave_up, pipeline.counters.holds
-        run.misses = list(pilot.misses)
-        run.unplanned = pilot.unplanned
-        task.close()
-        world.close()
-        pipeline.close()
-    return run
+    t = 0.0
+    for k in range(int(seconds * pipeline.settings.rate_hz)):
+        t = k * period
+        if on_time is not None and k % 5 == 0:
+            on_time(t)
+        if k % every == 0:
+            state = pilot.update(t, task.tcp_pose(), bound=pipeline.clutch.engaged)
+            sample = PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
+                                grip=state.grip, engage=state.engage, frame="robot", received=t)
+        cmd = pipeline.step(sample, t)
+        task.follow(cmd)
+        if on_step is not None:
+            on_step(cmd, sample, pipeline, task)
+        seen_events = _hand_over(task, seen_events, run.detected, on_event)
+        for intent in pilot.intents[seen_intents:]:
+            run.intended.append(intent)
+            if on_intent:
+                on_intent(intent)
+        seen_intents = len(pilot.intents)
+        if speed and k % 50 == 0:
+            ahead = t / speed - (time.perf_counter() - wall0)
+            if ahead > 0:
+                time.sleep(ahead)
+        if k % 500 == 0 and should_stop():
+            break
+    run.simulated_s = t + period if seconds > 0 else 0.0
 
 
 def _hand_over(task: TaskTwin, seen: int, into: list, on_event) -> int:

@@ -8,19 +8,21 @@ pipeline's thread) or trips the E-stop (which acts at once, from any thread).
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 from dataclasses import replace
 
 import numpy as np
 
 from telesim_gui.core.config.registry import LoadedProfile
-from telesim_gui.core.devices.gripper_output import GripperOutput, SimGripper
+from telesim_gui.core.devices.gripper_output import GripperOutput
 from telesim_gui.core.devices.pose_source import LatestValue, PoseSource
-from telesim_gui.core.devices.robot_output import RobotOutput, SimRobotOutput
+from telesim_gui.core.devices.robot_output import RobotOutput
 from telesim_gui.core.devices.virtual_controller import VirtualController
 from telesim_gui.core.events import Emitter
 from telesim_gui.core.messages.command import JointCommand
-from telesim_gui.core.motion.pipeline import MotionPipeline, PipelineSettings
-from telesim_gui.core.motion.runner import PipelineRunner
+from telesim_gui.core.motion.pipeline import PipelineSettings
+from telesim_gui.core.rig.build import build_pipeline, open_rig
+from telesim_gui.core.rig.plan import RigPlan
 from telesim_gui.core.task.task_twin import TaskTwin
 from telesim_gui.core.teleop.commands import (
     ApplyLimits,
@@ -38,7 +40,6 @@ from telesim_gui.core.teleop.limits_model import LimitsModel
 from telesim_gui.core.teleop.live_recording import RecordingStatus
 from telesim_gui.core.teleop.pending import Pending
 from telesim_gui.core.teleop.recording_link import RecordingLink
-from telesim_gui.core.teleop.robot_feed import RobotFeed
 from telesim_gui.core.teleop.status import (
     LimitsResult,
     PipelineStatus,
@@ -55,17 +56,23 @@ class TeleopController:
         """`estop_shared`: the window's trip counter in shared memory (the pipeline's process);
         `estop_seen`: its value when the process was spawned (a trip before this runs counts)."""
         self.loaded = loaded
-        self.pipeline = MotionPipeline(loaded, settings)
         # With a window, nothing moves until the experimenter engages there, whatever the device,
-        # and every hold, stop or loss closes that gate again (one rule for restart).
-        self.pipeline.operator_enabled = False
-        self.pipeline.close_gate_on_hold = True
+        # and every hold, stop or loss closes that gate again (one rule for restart): windowed.
+        plan = RigPlan(rate_hz=(settings or PipelineSettings()).rate_hz, source=None, windowed=True)
+        self._parts = stack = ExitStack()
+        # The task's physics follows every released command: cubes fall, stack and are carried in
+        # the twin, and the detector logs picks, places and towers from them.
+        self.task = TaskTwin(loaded)
+        stack.callback(self.task.close)
+        self.pipeline = build_pipeline(loaded, plan, stack, settings)
         self.pipeline.on_limits = self._limits_done
         home_p, home_q = self.home_tcp = self.pipeline.kin.tcp_pose(self.pipeline.kin.home)
         self.virtual = VirtualController(home_p, home_q)
         self.source: PoseSource = self.virtual
-        self.feed = RobotFeed(self.pipeline, SimRobotOutput(loaded.profile.dof, self.pipeline.kin.home),
-                              SimGripper(loaded.profile.gripper), gate=lambda: not self.estop.latched)
+        self.rig = open_rig(loaded, plan, stack, engine=self.pipeline, source=self.virtual,
+                            gate=lambda: not self.estop.latched, release=self._release)
+        self.feed, self.runner = self.rig.feed, self.rig.runner
+        self.runner.handle_command = self._handle
         self.robot_spec, self.gripper_spec, self.source_spec = "twin", "sim", "virtual"
         self.recordings = RecordingLink(self)
         self.devices = DeviceLinks(self)
@@ -78,11 +85,6 @@ class TeleopController:
         self.latest: LatestValue[JointCommand] = LatestValue()
         self.limits_applied: Emitter[LimitsResult] = Emitter()  # emitted on the pipeline's thread
         self.limits = LimitsModel(loaded.profile, lambda profile: self.post(ApplyLimits(profile)))
-        # The task's physics follows every released command: cubes fall, stack and are carried in
-        # the twin, and the detector logs picks, places and towers from them.
-        self.task = TaskTwin(loaded)
-        self.runner = PipelineRunner(self.pipeline, self.source, sinks=[self._release])
-        self.runner.handle_command = self._handle
         self._on_command = self._command_handlers()
         self.figures = StatusFigures()
         self._last_received: float | None = None
@@ -102,18 +104,15 @@ class TeleopController:
 
     # --- life --------------------------------------------------------------------------------
     def start(self) -> None:
-        self.source.connect()
-        self.robot_output.connect()
-        self.gripper_output.connect()
+        """The loop starts (the rig has connected the virtual controller and the outputs)."""
         self.runner.start()
 
     def stop(self) -> None:
+        """The loop stops, the recording closes, then the rig unwinds: every output stopped, the
+        source, the outputs, the twin and the task closed."""
         self.runner.stop()
         self.stop_recording()
-        for device in (self.source, self.virtual, self.robot_output, self.gripper_output):
-            device.close()
-        self.pipeline.close()
-        self.task.close()
+        self._parts.close()
 
     # --- from the window ---------------------------------------------------------------------
     def handle(self, request):

@@ -15,11 +15,11 @@ valid=False sample at the last good pose, so the pipeline holds instead of steer
 from __future__ import annotations
 
 import math
-import threading
 import time
 
 import numpy as np
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.driver import Param
 from telesim_gui.core.devices.pose_source import PoseSource
 from telesim_gui.core.messages.sample import PoseSample
@@ -63,12 +63,12 @@ class OpenVRSource(PoseSource):
         self.poll_hz = DEFAULT_RATE_HZ
         self._vr = None  # the openvr module while connected
         self._system = None
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._worker = DeviceThread()
+        self._stop = self._worker.stopping  # what the thread waits on
         self._device = _Tracked()
 
     def connect(self) -> None:
-        if self._thread is not None and self._thread.is_alive():
+        if self._worker.running:
             return
         self._reset()
         try:
@@ -82,16 +82,11 @@ class OpenVRSource(PoseSource):
         self._vr, self._system = openvr, system
         self.poll_hz = self._display_rate()
         self._device = _Tracked(serial=self.serial)
-        self._stop.clear()
         self._set_state("connected")
-        self._thread = threading.Thread(target=self._run, name=f"pose {self.name}", daemon=True)
-        self._thread.start()
+        self._worker.start(self._run, f"pose {self.name}")
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
-            self._thread = None
+        self._worker.stop(timeout=1.0)
         if self._vr is not None:
             try:
                 self._vr.shutdown()

@@ -14,12 +14,12 @@ hand (world-frame angular velocity), as a jog on a teach pendant in base mode.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable
 
 import numpy as np
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.driver import DriverContext, Param
 from telesim_gui.core.devices.pose_source import PoseSource
 from telesim_gui.core.messages.sample import PoseSample
@@ -111,11 +111,11 @@ class SpaceMouseSource(PoseSource):
         self.clock = clock  # injectable so tests integrate over known intervals
         self.integrator: SpaceMouseIntegrator | None = None
         self._mouse = None
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._worker = DeviceThread()
+        self._stop = self._worker.stopping  # what the thread waits on
 
     def connect(self) -> None:
-        if self._thread is not None and self._thread.is_alive():
+        if self._worker.running:
             return
         self._reset()
         try:
@@ -132,16 +132,11 @@ class SpaceMouseSource(PoseSource):
         # A new connection starts from home: where the hand was left may not be where the twin is.
         self.integrator = SpaceMouseIntegrator(*self.home, self.dead_band, self.max_linear_speed,
                                                self.max_angular_speed)
-        self._stop.clear()
         self._set_state("connected")
-        self._thread = threading.Thread(target=self._run, name="pose spacemouse", daemon=True)
-        self._thread.start()
+        self._worker.start(self._run, "pose spacemouse")
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=1.0)
-            self._thread = None
+        self._worker.stop(timeout=1.0)
         if self._mouse is not None:
             try:
                 self._mouse.close()

@@ -30,9 +30,7 @@ pipeline — a non-blocking send, whose failures are counted.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import select
 import socket
 import threading
 import time
@@ -40,7 +38,8 @@ import time
 import numpy as np
 
 from telesim_gui.core.devices.driver import DriverContext, Param
-from telesim_gui.core.devices.robot_output import RobotOutput
+from telesim_gui.core.devices.robot_output import JointsWithArrival, RobotOutput
+from telesim_gui.core.devices.udp.socket_thread import SocketThread
 from telesim_gui.core.messages.command import JointCommand
 
 DEFAULT_PORT = 9880
@@ -99,7 +98,7 @@ def encode(message: dict) -> bytes:
     return json.dumps(message, separators=(",", ":"), allow_nan=False).encode()
 
 
-class UdpRobotOutput(RobotOutput):
+class UdpRobotOutput(JointsWithArrival, RobotOutput):
     SCHEME, TITLE = "udp-robot", "Robot over UDP (JSON joint stream)"
     PARAMS = (
         Param("host", where="host", help="the robot controller's address"),
@@ -121,10 +120,8 @@ class UdpRobotOutput(RobotOutput):
         # Held while a datagram is put on the wire: a command that saw the link connected is out
         # before the stop datagram, or not at all — never after it.
         self._wire = threading.Lock()
-        self._sock: socket.socket | None = None
-        self._wake_r = self._wake_w = None
-        self._thread: threading.Thread | None = None
-        self._closing = threading.Event()
+        self._link = SocketThread()  # the socket and the thread that reads it
+        self._closing = self._link.stopping
         self._seq = 0
         self._rearm = False  # after a stop: no engaged command until a disengaged one went out
         self._joints: tuple[float, np.ndarray, float] | None = None  # (robot t, q, monotonic read)
@@ -132,12 +129,17 @@ class UdpRobotOutput(RobotOutput):
 
     # --- the interface ---
 
+    @property
+    def local_address(self) -> tuple[str, int] | None:
+        """Where this output sends from, which the robot's joint states come back to; None if closed."""
+        sock = self._link.sock
+        return None if sock is None else sock.getsockname()[:2]
+
     def connect(self) -> None:
         """Open the socket towards the robot and start the receiver; OSError (and status
         "error" saying why) if the address cannot be resolved or the socket not opened."""
-        if self._thread is not None and self._thread.is_alive():
+        if self._link.running:
             return
-        self._closing.clear()
         try:
             family, _, _, _, address = socket.getaddrinfo(self.host, self.port, type=socket.SOCK_DGRAM)[0]
             sock = socket.socket(family, socket.SOCK_DGRAM)
@@ -151,14 +153,12 @@ class UdpRobotOutput(RobotOutput):
             sock.close()
             self._set_state("error", f"cannot open a UDP socket to {self.host}:{self.port}: {exc}")
             raise
-        self._sock = sock
-        self._wake_r, self._wake_w = socket.socketpair()
+        self._link.attach(sock)
         self._seq, self._rearm, self._joints = 0, False, None
         with self._lock:
             self._last_error = None
         self._set_state("connected")
-        self._thread = threading.Thread(target=self._run, name=f"joints {self.name}", daemon=True)
-        self._thread.start()
+        self._link.start(self._run, f"joints {self.name}")
 
     def close(self) -> None:
         with self._wire:  # no command can slip out after the last stop
@@ -168,16 +168,7 @@ class UdpRobotOutput(RobotOutput):
                     self._state = "disconnected"
             if was in ("connected", "stopped"):
                 self._put_stop()  # leave the robot holding, not following a stream that went quiet
-        self._closing.set()
-        if self._thread is not None:
-            with contextlib.suppress(OSError):
-                self._wake_w.send(b"x")
-            self._thread.join(timeout=2.0)
-            self._thread = None
-        for sock in (self._sock, self._wake_r, self._wake_w):
-            if sock is not None:
-                sock.close()
-        self._sock = self._wake_r = self._wake_w = None
+        self._link.stop(timeout=2.0)
         self._joints = None
 
     def send(self, command: JointCommand) -> None:
@@ -217,10 +208,6 @@ class UdpRobotOutput(RobotOutput):
                 self._rearm = True
             super().resume()
 
-    def reported_joints(self) -> np.ndarray | None:
-        state = self.reported_state()
-        return None if state is None else state[0]
-
     def reported_state(self) -> tuple[np.ndarray, float] | None:
         """The joints and when they arrived: they age from then, not from being read."""
         joints = self._joints
@@ -241,7 +228,7 @@ class UdpRobotOutput(RobotOutput):
             self._count("stops_sent")
 
     def _put(self, data: bytes) -> bool:
-        sock = self._sock
+        sock = self._link.sock
         if sock is None:
             return False
         try:
@@ -256,7 +243,7 @@ class UdpRobotOutput(RobotOutput):
     # --- the receiver thread ---
 
     def _run(self) -> None:
-        sock, wake = self._sock, self._wake_r
+        sock = self._link.sock
         hello_at = -HELLO_EVERY_S  # the first hello goes at once
         try:
             while not self._closing.is_set():
@@ -268,8 +255,7 @@ class UdpRobotOutput(RobotOutput):
                         self._put(encode({"type": "hello", "t_sent": now}))
                 if self._state == "stopped" and now - self._stop_sent_at >= STOP_REPEAT_S:
                     self._send_stop()
-                readable, _, _ = select.select([sock, wake], [], [], _POLL_S)
-                if sock in readable:
+                if self._link.readable(_POLL_S):
                     self._receive(sock)
         except Exception as exc:  # noqa: BLE001 - a bug here must show in status, not end silently
             if not self._closing.is_set():

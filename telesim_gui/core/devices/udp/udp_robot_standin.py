@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import select
 import socket
 import threading
 import time
@@ -27,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telesim_gui.core.devices.udp.socket_thread import SocketThread
 from telesim_gui.core.devices.udp.udp_robot_output import encode
 
 MAX_RECORDS = 1_000_000  # ~30 min of commands at 500 Hz
@@ -81,10 +81,8 @@ class UdpRobotStandIn:
         self._target = self._q.copy()
         self._tau, self._period = time_constant_s, 1.0 / rate_hz
         self._bind = (host, port)
-        self._sock: socket.socket | None = None
-        self._wake_r = self._wake_w = None
-        self._thread: threading.Thread | None = None
-        self._closing = threading.Event()
+        self._link = SocketThread()  # the socket and the thread that reads it
+        self._closing = self._link.stopping
         self._changed = threading.Condition()
         self._commands: deque[CommandArrival] = deque(maxlen=MAX_RECORDS)
         self._stops: deque[StopArrival] = deque(maxlen=MAX_RECORDS)
@@ -97,8 +95,8 @@ class UdpRobotStandIn:
 
     @property
     def address(self) -> tuple[str, int]:
-        assert self._sock is not None, "start() the stand-in first"
-        return self._sock.getsockname()[:2]
+        assert self._link.sock is not None, "start() the stand-in first"
+        return self._link.sock.getsockname()[:2]
 
     @property
     def q(self) -> np.ndarray:
@@ -109,22 +107,12 @@ class UdpRobotStandIn:
         sock = socket.socket(socket.AF_INET6 if ":" in self._bind[0] else socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind(self._bind)
         sock.setblocking(False)
-        self._sock = sock
-        self._wake_r, self._wake_w = socket.socketpair()
-        self._thread = threading.Thread(target=self._run, name="udp-robot stand-in", daemon=True)
-        self._thread.start()
+        self._link.attach(sock)
+        self._link.start(self._run, "udp-robot stand-in")
         return self
 
     def close(self) -> None:
-        self._closing.set()
-        if self._thread is not None:
-            self._wake_w.send(b"x")
-            self._thread.join(timeout=2.0)
-            self._thread = None
-        for sock in (self._sock, self._wake_r, self._wake_w):
-            if sock is not None:
-                sock.close()
-        self._sock = self._wake_r = self._wake_w = None
+        self._link.stop(timeout=2.0)
 
     def __enter__(self) -> UdpRobotStandIn:
         return self.start()
@@ -178,12 +166,11 @@ class UdpRobotStandIn:
     # --- the controller's thread ---
 
     def _run(self) -> None:
-        sock, wake = self._sock, self._wake_r
+        sock = self._link.sock
         buffer = bytearray(_RECV_BUFFER)
         tick = last = time.monotonic()
         while not self._closing.is_set():
-            readable, _, _ = select.select([sock, wake], [], [], max(tick - time.monotonic(), 0.0))
-            if sock in readable:
+            if self._link.readable(max(tick - time.monotonic(), 0.0)):
                 self._drain(sock, buffer)
             now = time.monotonic()
             if now >= tick:

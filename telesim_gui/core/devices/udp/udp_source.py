@@ -21,7 +21,6 @@ import json
 import math
 import selectors
 import socket
-import threading
 import time
 from collections import deque
 from dataclasses import replace
@@ -29,6 +28,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.driver import Param
 from telesim_gui.core.devices.pose_source import PoseSource
 from telesim_gui.core.devices.udp.sender_clock import CLOCK_JUMP_S, SenderClock
@@ -233,8 +233,8 @@ class UdpPoseSource(PoseSource):
         self.port = port
         self.device_id = device_id
         self._sock: socket.socket | None = None
-        self._thread: threading.Thread | None = None
-        self._stop = threading.Event()
+        self._worker = DeviceThread()
+        self._stop = self._worker.stopping  # what the thread waits on
         self._address: tuple[str, int] | None = None
 
     @property
@@ -243,8 +243,8 @@ class UdpPoseSource(PoseSource):
         return self._address
 
     def connect(self) -> None:
-        if self._thread is not None:
-            if self._thread.is_alive():
+        if self._worker.started:
+            if self._worker.running:
                 return  # already listening
             self.close()  # the receiver died (status "error"): start over cleanly
         self._reset()
@@ -266,17 +266,11 @@ class UdpPoseSource(PoseSource):
             raise
         self._sock = sock
         self._address = sock.getsockname()[:2]
-        self._stop.clear()
         self._set_state("connected")
-        self._thread = threading.Thread(target=self._run, name=f"pose {self.name}", daemon=True)
-        self._thread.start()
+        self._worker.start(self._run, f"pose {self.name}")
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._wake()
-            self._thread.join(timeout=1.0)
-            self._thread = None
+        self._worker.stop(timeout=1.0, wake=self._wake)
         if self._sock is not None:
             self._sock.close()
             self._sock = None

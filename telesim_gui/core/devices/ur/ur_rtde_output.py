@@ -28,8 +28,9 @@ import time
 
 import numpy as np
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.driver import DriverContext, Param
-from telesim_gui.core.devices.robot_output import RobotOutput
+from telesim_gui.core.devices.robot_output import JointsWithArrival, RobotOutput
 from telesim_gui.core.messages.command import JointCommand
 
 # servoJ's speed and acceleration are ignored by the controller (URScript manual, servoj) but the
@@ -46,7 +47,7 @@ JOINTS_STALE_S = 0.5  # reported joints older than this are not shown as the rob
 RECONNECT_EVERY_S = 1.0
 
 
-class UrRtdeOutput(RobotOutput):
+class UrRtdeOutput(JointsWithArrival, RobotOutput):
     SCHEME, TITLE = "ur-rtde", "UR robot (RTDE)"
     REQUIRES = ("rtde_control", "rtde_receive")
     INSTALL_HINT = "pip install 'telesim-gui[ur]'"
@@ -86,8 +87,8 @@ class UrRtdeOutput(RobotOutput):
         self._package_stamp: float | None = None  # the controller's time of the last RTDE package
         self._command_at = 0.0
         self._halt_requested = threading.Event()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._worker = DeviceThread()
+        self._stop = self._worker.stopping  # what the thread waits on
         self._joints: tuple[np.ndarray, float] | None = None  # (q, monotonic time read)
         self._estopped = False  # survives a lost link: a reconnect must not undo the E-stop
 
@@ -96,23 +97,18 @@ class UrRtdeOutput(RobotOutput):
     def connect(self) -> None:
         """Start the servo thread; it connects (which may take seconds) and shows failure in
         status() — this call never blocks on the network."""
-        if self._thread is not None and self._thread.is_alive():
+        if self._worker.running:
             return
-        self._stop.clear()
         self._halt_requested.clear()
         self._command = None
         self._estopped = False  # a new connect() is a fresh start (OutputLink's contract)
         self._set_state("disconnected")
         with self._lock:
             self._last_error = None
-        self._thread = threading.Thread(target=self._run, name=f"servoJ {self.name}", daemon=True)
-        self._thread.start()
+        self._worker.start(self._run, f"servoJ {self.name}")
 
     def close(self) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=3.0)
-            self._thread = None
+        self._worker.stop(timeout=3.0)
         self._joints = None
         with self._lock:
             failed = self._state == "error"
@@ -148,10 +144,6 @@ class UrRtdeOutput(RobotOutput):
 
     # servoJ streams only while engaged; disengaged, servoStop leaves the UR where it stopped.
     STREAMS_HOLDS = False
-
-    def reported_joints(self) -> np.ndarray | None:
-        state = self.reported_state()
-        return None if state is None else state[0]
 
     def reported_state(self) -> tuple[np.ndarray, float] | None:
         joints = self._joints

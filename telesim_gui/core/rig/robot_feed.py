@@ -22,7 +22,7 @@ import numpy as np
 from telesim_gui.core.devices.gripper_output import GripperOutput
 from telesim_gui.core.devices.robot_output import RobotOutput
 from telesim_gui.core.messages.command import JointCommand
-from telesim_gui.core.teleop.robot_sync import RobotSync
+from telesim_gui.core.rig.robot_sync import RobotSync
 
 START_TOLERANCE_RAD = 0.05  # the first engaged command may be at most this far from the robot
 
