@@ -22,14 +22,18 @@ COMMANDS = {
     None: "window:gui",
     "robots": "profiles:robots",
     "robot": "profiles:robot",
+    "protocol": "protocol:protocol",
     "run": "run:run",
     "bench": "bench:bench",
     "bench-gui": "bench:bench_gui",
     "bench-estop": "bench:bench_estop",
+    "bench-recorder": "bench:bench_recorder",
     "autopilot": "study:autopilot",
     "analyze": "study:analyze",
+    "synthetic-study": "synthetic:synthetic_study",
     "export": "study:export",
     "replay": "window:replay",
+    "recording": "recording:recording",
 }
 
 
@@ -44,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_study(sub)
     _add_replay(sub)
     _add_robot(sub)
+    _add_protocol(sub)
+    _add_recording(sub)
     return parser
 
 
@@ -83,6 +89,10 @@ def _add_benches(sub) -> None:
     bench.add_argument("--duration", type=float, default=10.0, help="seconds per script")
     bench.add_argument("--scripts", help="comma-separated subset of the built-in scripts")
     bench.add_argument("--json", action="store_true")
+    bench.add_argument("--record", action="store_true",
+                       help="each pipeline run also writes a session recording, as a study session does")
+    bench.add_argument("--load", type=int, default=0, metavar="N",
+                       help="N busy processes per core beside the run (default 0)")
     bench_gui = sub.add_parser("bench-gui", help="benchmark the window, renderer and pipeline running together")
     bench_gui.add_argument("--robot", dest="bench_robot", default=None)
     bench_gui.add_argument("--seconds", type=float, default=20.0)
@@ -92,6 +102,11 @@ def _add_benches(sub) -> None:
     estop.add_argument("--robot", dest="estop_robot", default=None, help="profile name or YAML file (default ur3_t42)")
     estop.add_argument("--trips", type=int, default=200, help="E-stop trips to time (default 200)")
     estop.add_argument("--json", action="store_true")
+    recorder = sub.add_parser("bench-recorder", help="does the session recorder keep up with a full-rate session")
+    recorder.add_argument("--seconds", type=float, default=600.0, help="session seconds (default 600)")
+    recorder.add_argument("--rate", type=float, default=500.0, help="cycles per session second (default 500)")
+    recorder.add_argument("--speed", type=float, default=0.0, help="× real time (default 0: as fast as it goes)")
+    recorder.add_argument("--out", type=Path, metavar="FILE", help="the MCAP file (default: a temporary one)")
 
 
 def _add_study(sub) -> None:
@@ -115,6 +130,10 @@ def _add_study(sub) -> None:
     analyze.add_argument("--source", dest="analyze_source", choices=("manual", "auto", "any"), default="manual",
                          help="whose events count: the experimenter's where a phase has any, else the "
                               "twin's (manual, default); only the twin's (auto); both (any)")
+    synthetic = sub.add_parser("synthetic-study", help="write a synthetic study's CSV files, to try `analyze` on")
+    synthetic.add_argument("out", type=Path, metavar="DIR", help="where to write events, sessions and questionnaire CSVs")
+    synthetic.add_argument("--participants", type=int, default=40, help="participants (default 40)")
+    synthetic.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     export = sub.add_parser("export", help="write events.csv, sessions.csv, questionnaire.csv from a study journal")
     export.add_argument("study", type=Path, metavar="STUDY_DIR", help="the study folder (holds journal.sqlite)")
     export.add_argument("--out", type=Path, metavar="DIR", help="where to write (default: the study folder)")
@@ -145,6 +164,24 @@ def _add_robot(sub) -> None:
     new.add_argument("--base-link")
     new.add_argument("--name")
     new.add_argument("--out", type=Path, help="where to write it (default: your user profile folder)")
+
+
+def _add_protocol(sub) -> None:
+    protocol = sub.add_parser("protocol", help="check a study protocol")
+    protocol_sub = protocol.add_subparsers(dest="protocol_command", required=True)
+    check = protocol_sub.add_parser("check", help="validate a protocol and the robot profiles its conditions name")
+    check.add_argument("ref", metavar="NAME|FILE")
+    check.add_argument("--json", action="store_true")
+
+
+def _add_recording(sub) -> None:
+    recording = sub.add_parser("recording", help="look after session recordings (.mcap)")
+    recording_sub = recording.add_subparsers(dest="recording_command", required=True)
+    repair = recording_sub.add_parser(
+        "repair", help="give a recording its process could not close (killed, crashed) a fresh summary")
+    repair.add_argument("file", type=Path, metavar="FILE", help="the recording (.mcap)")
+    repair.add_argument("--out", dest="repair_out", type=Path, metavar="FILE",
+                        help="write the repaired recording here and leave FILE as it is (default: in place)")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,6 +15,8 @@ def bench(args) -> int:
 
     if not args.rate > 0 or not args.duration > 0:
         return bad(["bench: --rate and --duration must be positive"])
+    if args.load < 0:
+        return bad(["bench: --load is busy processes per core: 0 or more"])
     scripts = args.scripts.split(",") if args.scripts else None
     unknown = [s for s in scripts or [] if s not in SCRIPTS]
     if unknown:
@@ -23,7 +25,8 @@ def bench(args) -> int:
     if loaded is None:
         return code
     result = bench_pipeline(loaded, args.rate, args.duration, scripts,
-                            progress=None if args.json else (lambda m: print(f"  running {m}…", file=sys.stderr)))
+                            progress=None if args.json else (lambda m: print(f"  running {m}…", file=sys.stderr)),
+                            record=args.record, load=args.load)
     print(json.dumps(result, indent=2) if args.json else format_bench(result))
     return EXIT_OK
 
@@ -69,3 +72,19 @@ def bench_estop(args) -> int:
               file=sys.stderr)
         return EXIT_FAILURE
     return bench_estop_main(args)
+
+
+def bench_recorder(args) -> int:
+    """Does the recorder keep up with a full-rate session (core/bench/recorder_bench.py)? JSON on
+    stdout; exit 1 if anything was dropped or the recording failed."""
+    import tempfile
+    from pathlib import Path
+
+    from telesim_gui.core.bench.recorder_bench import bench_recorder as run_bench
+
+    if not args.seconds > 0 or not args.rate > 0 or args.speed < 0:
+        return bad(["bench-recorder: --seconds and --rate must be positive, --speed not negative"])
+    with tempfile.TemporaryDirectory() as tmp:
+        result = run_bench(args.out or Path(tmp) / "bench.mcap", args.seconds, args.rate, args.speed)
+    print(json.dumps(result, indent=2))
+    return EXIT_OK if result["dropped"] == 0 and result["error"] is None else EXIT_FAILURE

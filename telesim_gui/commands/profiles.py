@@ -36,9 +36,14 @@ def robot(args) -> int:
 
 
 def robot_check(args) -> int:
+    from telesim_gui.core.config.registry import variant_problems
     from telesim_gui.core.onboarding.check import check_profile, format_report
 
     report = check_profile(args.ref)
+    in_variants = [str(p) for p in variant_problems(args.ref)]  # the whole file, in one pass
+    if in_variants:
+        report.valid = False
+        report.problems += in_variants
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     if not report.valid:

@@ -39,10 +39,15 @@ def run(args) -> int:
             except RigError as exc:
                 print(rig_error_line(exc), file=sys.stderr)
                 return exc.exit_code
-            wait_for_end(rig.runner, args.duration, stop)
+            said: set[str] = set()
+            wait_for_end(rig.runner, args.duration, stop, lambda: say_never_connected(rig, said))
+            silent = say_never_connected(rig, said)
         if stop.by:
             print(f"run: stopped by {stop.by}", file=sys.stderr)
-        return report(args, rig)
+        code = report(args, rig)
+        # A device that never answered (a rosbridge not there, a subscription it refused, a
+        # topic that never published) is a failed run, even though the loop ran.
+        return EXIT_FAILURE if silent and code == EXIT_OK else code
 
 
 def plan_for(args, loaded):
@@ -61,8 +66,9 @@ def rig_error_line(exc) -> str:
     return f"{flag}: {exc.message}" if exc.bad_input else f"{flag} {exc.message}"
 
 
-def wait_for_end(runner, duration: float | None, stop: StopRequest) -> None:
-    """Run the loop until `duration` is up, a signal asks to stop, or the loop dies."""
+def wait_for_end(runner, duration: float | None, stop: StopRequest, each_poll=lambda: None) -> None:
+    """Run the loop until `duration` is up, a signal asks to stop, or the loop dies;
+    `each_poll()` every POLL_S meanwhile."""
     if stop.is_set():  # told to stop while the twin was loading: nothing is commanded
         return
     runner.start()
@@ -70,10 +76,24 @@ def wait_for_end(runner, duration: float | None, stop: StopRequest) -> None:
     while not stop.is_set():
         if runner.started_at is not None and runner.stopped_at is not None:
             return  # the loop ended by itself: runner.error says why
+        each_poll()
         left = POLL_S if deadline is None else min(deadline - time.monotonic(), POLL_S)
         if deadline is not None and left <= 0:
             return
         stop.wait(left)
+
+
+def say_never_connected(rig, said: set[str]) -> list[str]:
+    """One stderr line per device that has never answered (a driver's `never_connected`: why,
+    or empty), each said once; the lines, said before or now."""
+    parts = [("--source", rig.runner.source), *zip(("--output", "--gripper"), rig.outputs, strict=False)]
+    lines = [f"{flag} {device.name}: {why}" for flag, device in parts
+             if (why := getattr(device, "never_connected", None))]
+    for line in lines:
+        if line not in said:
+            said.add(line)
+            print(line, file=sys.stderr)
+    return lines
 
 
 def report(args, rig) -> int:

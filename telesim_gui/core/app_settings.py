@@ -15,6 +15,7 @@ from pathlib import Path
 from telesim_gui.core.paths import user_config_dir
 
 FILE_NAME = "settings.json"
+MAX_BYTES = 1_000_000  # a real one is ~2 kB (the window layout as base64): past this it is not ours
 
 
 @dataclass
@@ -36,13 +37,17 @@ class AppSettings:
         if not path.exists():
             return cls(), None
         try:
-            raw = json.loads(path.read_text(encoding="utf-8"))
+            with path.open("rb") as fh:
+                data = fh.read(MAX_BYTES + 1)
+            if len(data) > MAX_BYTES:
+                raise ValueError("it is over the 1 MB a settings file may be")
+            raw = json.loads(data.decode("utf-8"))
             if not isinstance(raw, dict):
                 raise ValueError("not a JSON object")
             # Keys this version does not know (an older one's device ports) are ignored, not fatal.
             known = {f.name for f in fields(cls)}
             return cls(**{k: v for k, v in raw.items() if k in known}), None
-        except (OSError, ValueError, TypeError) as exc:
+        except (OSError, ValueError, TypeError, RecursionError) as exc:  # deep nesting: RecursionError
             aside = path.with_suffix(".json.corrupt")
             try:
                 os.replace(path, aside)

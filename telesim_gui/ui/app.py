@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 
-from telesim_gui import __version__
+from telesim_gui.ui.event_loop import application, run_until_closed
 from telesim_gui.ui.main_window import MainWindow
 
 SCREENSHOT_TIMEOUT_S = 90
@@ -51,24 +50,13 @@ def _screenshot_when_drawn(app: QApplication, window: MainWindow, path: Path, re
 
 def run_gui(robot: str | None = None, renderer: str = "auto", screenshot: Path | None = None,
             quit_after: float | None = None, devices: dict[str, str] | None = None) -> int:
-    app = QApplication.instance() or QApplication(sys.argv[:1])
-    app.setApplicationName("telesim-gui")
-    app.setApplicationVersion(__version__)
+    app = application()
     app.setDesktopFileName("telesim-gui")  # Wayland matches the window to the menu entry's icon
     # Screenshots for the docs must not depend on (or change) the user's remembered settings.
     window = MainWindow(robot=robot, renderer=renderer, remember=screenshot is None, devices=devices)
     window.show()
     result = {"code": 0}
-    # Ctrl+C in the terminal closes the window properly (the renderer process goes with it).
-    signal.signal(signal.SIGINT, lambda *_: window.close())
-    keepalive = QTimer()
-    keepalive.start(250)  # lets Python see the signal while Qt's loop runs
-    keepalive.timeout.connect(lambda: None)
     if screenshot is not None:
         _screenshot_when_drawn(app, window, screenshot, result)
-    if quit_after is not None:
-        QTimer.singleShot(int(quit_after * 1000), window.close)
-    app.lastWindowClosed.connect(app.quit)
-    app.exec()
-    window.close()
+    run_until_closed(app, window, quit_after)
     return result["code"]

@@ -20,6 +20,7 @@ from PySide6.QtWidgets import QApplication
 from telesim_gui.core.teleop.requests import UseSource
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui.main_window import RENDER_SIZE, MainWindow
+from telesim_gui.ui.twin_renderer import renderer_ref
 
 PROBE_MS = 5  # the stall probe's period: a gap beyond it is time the event loop was busy
 READY_TIMEOUT_S = 120
@@ -90,6 +91,108 @@ def _uncapped_fps(ref: str, app: QApplication, window: MainWindow, camera_view, 
         other.stop()
 
 
+class _StallProbe:
+    """A timer every PROBE_MS on the window's event loop: each gap past its period is time the
+    loop was busy elsewhere (a paint, a poll) and a key press would have waited."""
+
+    def __init__(self) -> None:
+        self.gaps: list[float] = []
+        self.clock = QElapsedTimer()
+        self.clock.start()
+        self.last_ms = self.clock.nsecsElapsed() / 1e6
+        self.timer = QTimer()
+        self.timer.setInterval(PROBE_MS)
+        self.timer.timeout.connect(self._probe)
+
+    def _probe(self) -> None:
+        now = self.clock.nsecsElapsed() / 1e6
+        self.gaps.append(now - self.last_ms)
+        self.last_ms = now
+
+    def stalls_ms(self) -> dict:
+        gaps = self.gaps
+        stall = np.maximum(np.array(gaps[1:]) - PROBE_MS, 0.0) if len(gaps) > 1 else np.array([0.0])
+        return {"p99": float(np.percentile(stall, 99)), "max": float(stall.max())}
+
+
+def _drive(app: QApplication, window: MainWindow, script: str, say) -> None:
+    """Wait for the first painted frame and the pipeline, then drive it from `script`, engaged."""
+    if window.controller is None:
+        raise RuntimeError("; ".join(window.problems) or "the profile did not open")
+    say("waiting for the renderer")
+    if not _spin(app, READY_TIMEOUT_S, lambda: window.twin_view.painted_frames > 0 or bool(window.renderer.error)):
+        raise RuntimeError(f"no frame was painted within {READY_TIMEOUT_S} s")
+    if window.renderer.error:
+        raise RuntimeError(window.renderer.error)
+    controller = window.controller
+    if not controller.wait_ready(READY_TIMEOUT_S):
+        raise RuntimeError(controller.error or "the pipeline's process did not start")
+    controller.submit(UseSource(f"script:{script}")).wait(READY_TIMEOUT_S)  # headless: may wait
+    window.engage_action.trigger()  # as the experimenter would; the script presses its own button too
+    _spin(app, 1.5)  # let the arm get going
+
+
+def _measure(app: QApplication, window: MainWindow, seconds: float, say) -> dict:
+    """`seconds` of the running window: frames, stalls, the pipeline's rate, CPU and memory."""
+    controller, renderer = window.controller, window.renderer
+    probe = _StallProbe()
+    say(f"measuring for {seconds:.0f} s")
+    painted0, cycles0 = window.twin_view.painted_frames, controller.status().cycles
+    rendered0 = renderer.stats()["frames"]
+    pids = {"window": "self", "renderer": renderer.pid, "pipeline": controller.pid}
+    cpu0 = {name: _cpu_s(pid) for name, pid in pids.items()}
+    t0 = time.monotonic()
+    probe.timer.start()
+    rss_peak = 0.0
+    end = t0 + seconds
+    while time.monotonic() < end:
+        _spin(app, min(1.0, end - time.monotonic()))
+        pipeline_rss = _rss_mb(controller.pid) if controller.pid else 0.0
+        rss_peak = max(rss_peak, _rss_mb() + _rss_mb(renderer.pid) + pipeline_rss)
+    probe.timer.stop()
+    elapsed = time.monotonic() - t0
+    status = controller.status()
+    cycles = status.cycles - cycles0
+    recent = controller.cycle_times(last=cycles)  # the cycles of this run, from the process
+    render_stats = renderer.stats()
+    return {
+        "robot": controller.loaded.label,
+        "seconds": elapsed,
+        "view": {"width": RENDER_SIZE[0], "height": RENDER_SIZE[1]},
+        "renderer": renderer.renderer_detail,
+        "painted_fps": (window.twin_view.painted_frames - painted0) / elapsed,
+        "rendered_fps": (render_stats["frames"] - rendered0) / elapsed,
+        "render_ms": {"mean": render_stats["mean_ms"], "p99": render_stats["p99_ms"]},
+        "stall_ms": probe.stalls_ms(),
+        "pipeline": {"rate_hz": cycles / elapsed,
+                     "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
+                     "overruns": status.overruns, "scheduling": status.scheduling},
+        "cpu_pct": {name: (_cpu_s(pid) - cpu0[name]) / elapsed * 100 for name, pid in pids.items()},  # of one core
+        "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(renderer.pid),
+                   "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
+    }
+
+
+def _compare_uncapped(app: QApplication, window: MainWindow, say) -> dict:
+    """The window's kind of renderer and TinyRenderer, each uncapped on the same scene, in place
+    of the window's own renderer (stopped first: its share of the cores goes to the one timed)."""
+    view = None
+    if window.session is not None:
+        from telesim_gui.render import camera
+
+        view = camera.preset(window.session.profile, window.view_box.currentText(), RENDER_SIZE[0] / RENDER_SIZE[1])
+    ref = renderer_ref(window.controller.loaded)
+    kind = window.renderer.renderer or window.prefer_renderer
+    say(f"{window.renderer.renderer_detail}, uncapped, on the same scene")
+    window.session.state_changed.disconnect(window.renderer.set_state)
+    window.renderer.stop()
+    own = _uncapped_fps(ref, app, window, view, kind)
+    say("TinyRenderer, uncapped, on the same scene")
+    tiny = _uncapped_fps(ref, app, window, view, "tiny")
+    speedup = own["fps"] / tiny["fps"] if tiny.get("fps") and own.get("fps") else float("nan")
+    return {"uncapped": own, "tiny": tiny, "speedup_vs_tiny": speedup}
+
+
 def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "auto", script: str = "figure8",
               progress=None) -> dict:
     app = QApplication.instance() or QApplication(sys.argv[:1])
@@ -97,87 +200,9 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
     window = MainWindow(robot=robot, renderer=renderer, remember=False)
     window.show()
     try:
-        if window.controller is None:
-            raise RuntimeError("; ".join(window.problems) or "the profile did not open")
-        say("waiting for the renderer")
-        if not _spin(app, READY_TIMEOUT_S, lambda: window.twin_view.painted_frames > 0 or bool(window.renderer.error)):
-            raise RuntimeError(f"no frame was painted within {READY_TIMEOUT_S} s")
-        if window.renderer.error:
-            raise RuntimeError(window.renderer.error)
-        controller = window.controller
-        if not controller.wait_ready(READY_TIMEOUT_S):
-            raise RuntimeError(controller.error or "the pipeline's process did not start")
-        controller.submit(UseSource(f"script:{script}")).wait(READY_TIMEOUT_S)  # headless: may wait
-        window.engage_action.trigger()  # as the experimenter would; the script presses its own button too
-        _spin(app, 1.5)  # let the arm get going
-
-        gaps: list[float] = []
-        clock = QElapsedTimer()
-        clock.start()
-        last = {"ms": clock.nsecsElapsed() / 1e6}
-
-        def probe():
-            now = clock.nsecsElapsed() / 1e6
-            gaps.append(now - last["ms"])
-            last["ms"] = now
-
-        timer = QTimer()
-        timer.setInterval(PROBE_MS)
-        timer.timeout.connect(probe)
-        say(f"measuring for {seconds:.0f} s")
-        painted0, cycles0 = window.twin_view.painted_frames, controller.status().cycles
-        rendered0 = window.renderer.stats()["frames"]
-        pids = {"window": "self", "renderer": window.renderer.pid, "pipeline": controller.pid}
-        cpu0 = {name: _cpu_s(pid) for name, pid in pids.items()}
-        t0 = time.monotonic()
-        timer.start()
-        rss_peak = 0.0
-        end = t0 + seconds
-        while time.monotonic() < end:
-            _spin(app, min(1.0, end - time.monotonic()))
-            pipeline_rss = _rss_mb(controller.pid) if controller.pid else 0.0
-            rss_peak = max(rss_peak, _rss_mb() + _rss_mb(window.renderer.pid) + pipeline_rss)
-        timer.stop()
-        elapsed = time.monotonic() - t0
-        cpu = {name: (_cpu_s(pid) - cpu0[name]) / elapsed * 100 for name, pid in pids.items()}
-        painted = window.twin_view.painted_frames - painted0
-        status = controller.status()
-        cycles = status.cycles - cycles0
-        recent = controller.cycle_times(last=cycles)  # the cycles of this run, from the process
-        stall = np.maximum(np.array(gaps[1:]) - PROBE_MS, 0.0) if len(gaps) > 1 else np.array([0.0])
-        render_stats = window.renderer.stats()
-        result = {
-            "robot": controller.loaded.label,
-            "seconds": elapsed,
-            "view": {"width": RENDER_SIZE[0], "height": RENDER_SIZE[1]},
-            "renderer": window.renderer.renderer_detail,
-            "painted_fps": painted / elapsed,
-            "rendered_fps": (render_stats["frames"] - rendered0) / elapsed,
-            "render_ms": {"mean": render_stats["mean_ms"], "p99": render_stats["p99_ms"]},
-            "stall_ms": {"p99": float(np.percentile(stall, 99)), "max": float(stall.max())},
-            "pipeline": {"rate_hz": cycles / elapsed,
-                         "cycle_p99_ms": float(np.percentile(np.array(recent) * 1000, 99)) if recent else float("nan"),
-                         "overruns": status.overruns, "scheduling": status.scheduling},
-            "cpu_pct": cpu,  # of one core, per process, during the run
-            "rss_mb": {"peak": rss_peak, "app": _rss_mb(), "renderer": _rss_mb(window.renderer.pid),
-                       "pipeline": _rss_mb(controller.pid) if controller.pid else float("nan")},
-        }
-        view = None
-        if window.session is not None:
-            from telesim_gui.render import camera
-
-            view = camera.preset(window.session.profile, window.view_box.currentText(), RENDER_SIZE[0] / RENDER_SIZE[1])
-        ref = str(controller.loaded.path) if controller.loaded.origin == "file" else controller.loaded.label
-        kind = window.renderer.renderer or window.prefer_renderer
-        say(f"{window.renderer.renderer_detail}, uncapped, on the same scene")
-        window.session.state_changed.disconnect(window.renderer.set_state)
-        window.renderer.stop()  # its share of the cores goes to the renderer being timed
-        own = _uncapped_fps(ref, app, window, view, kind)
-        say("TinyRenderer, uncapped, on the same scene")
-        tiny = _uncapped_fps(ref, app, window, view, "tiny")
-        result["uncapped"] = own
-        result["tiny"] = tiny
-        result["speedup_vs_tiny"] = own["fps"] / tiny["fps"] if tiny.get("fps") and own.get("fps") else float("nan")
+        _drive(app, window, script, say)
+        result = _measure(app, window, seconds, say)
+        result.update(_compare_uncapped(app, window, say))
         return result
     finally:
         window.close()

@@ -167,11 +167,9 @@ class WindowControls:
     # --- motions -----------------------------------------------------------------------------
     def calibrate_origin(self) -> None:
         c = self.window.controller
-        if c is None:
-            return
-        submit(c, SetEngaged(False))
-        submit(c, Post(CalibrateOrigin()), lambda _v: self.say("Origin re-centred on the gripper: engage again", 3000),
-               lambda message: self.say(f"Not re-centred: {message}", 6000))
+        if c is not None:
+            self._disengage_then(c, CalibrateOrigin(), ("Origin re-centred on the gripper: engage again", 3000),
+                                 "Not re-centred")
 
     def go_home(self) -> None:
         c = self.window.controller
@@ -180,9 +178,13 @@ class WindowControls:
         if estop_latched(c):
             self.say("E-stop is latched: reset it (Ctrl+R) first")
             return
+        self._disengage_then(c, GoHome(), ("Driving home", 2000), "Not driving home")
+
+    def _disengage_then(self, c, command, done: tuple[str, int], refused: str) -> None:
+        """A motion of the pipeline's own. The window's gate closes first: after it, the
+        operator's device moves the arm again only on a deliberate fresh engage."""
         submit(c, SetEngaged(False))
-        submit(c, Post(GoHome()), lambda _v: self.say("Driving home", 2000),
-               lambda message: self.say(f"Not driving home: {message}", 6000))
+        submit(c, Post(command), lambda _v: self.say(*done), lambda message: self.say(f"{refused}: {message}", 6000))
 
     def reset_cubes(self) -> None:
         c = self.window.controller

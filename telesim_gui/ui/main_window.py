@@ -31,7 +31,7 @@ from telesim_gui.core.twin.profile_checks import load_checked_profile
 from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
-from telesim_gui.ui.controls import WindowControls, add_action
+from telesim_gui.ui.controls import WindowControls
 from telesim_gui.ui.docks import Docks
 from telesim_gui.ui.input_guard_filter import KEY_HELP, InputGuard
 from telesim_gui.ui.pipeline_calls import fire
@@ -40,6 +40,7 @@ from telesim_gui.ui.problems_view import ProblemsView
 from telesim_gui.ui.renderer_health import RendererWatch
 from telesim_gui.ui.study.window_link import WindowStudy
 from telesim_gui.ui.twin_feed import TwinFeed
+from telesim_gui.ui.twin_renderer import close_twin, start_renderer
 from telesim_gui.ui.twin_view import TwinView
 from telesim_gui.ui.virtual_keys import HELP, handle_key
 from telesim_gui.ui.window_recording import WindowRecording
@@ -73,7 +74,6 @@ class MainWindow(QMainWindow):
         self._sized = False
         self._build_central()
         self.controls = WindowControls(self)
-        self.toolbar = self.controls.toolbar
         self._build_status_bar()
         self.state_mirror = StateMirror(self)
         self.docks = Docks(self)
@@ -100,9 +100,6 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(settings_problem, 10_000)
 
     # --- building ----------------------------------------------------------------------------
-    def _action(self, text: str, keys, slot, *, checkable=False, tip=""):
-        return add_action(self, text, keys, slot, checkable=checkable, tip=tip)
-
     def _build_central(self) -> None:
         self.twin_view = TwinView()
         self.problems_view = ProblemsView()
@@ -119,12 +116,7 @@ class MainWindow(QMainWindow):
 
     def _build_study(self) -> None:
         self.study_link = WindowStudy(self)
-        self.study, self.study_panel = self.study_link.mode, self.study_link.panel
-        self.recordings = WindowRecording(self, self.toolbar)
-        # The names tests and the docs use.
-        self.recording, self.replays = self.recordings.control, self.recordings.replays
-        self.record_action, self.recording_label = self.recordings.record_action, self.recordings.label
-        self.open_recording = self.recordings.open
+        self.recordings = WindowRecording(self, self.controls.toolbar)
 
     def _build_status_bar(self) -> None:
         self.robot_label = QLabel()
@@ -167,7 +159,7 @@ class MainWindow(QMainWindow):
         self.start_renderer()
         self.stack.setCurrentWidget(self.twin_view)
         self.docks.attach(self.controller)
-        self.study_panel.show_autopilot(False)  # a new pipeline starts on the virtual controller
+        self.study_link.panel.show_autopilot(False)  # a new pipeline starts on the virtual controller
         self.feed.reset()
         self._feed_timer.start()
         self._connect_start_devices()
@@ -177,15 +169,10 @@ class MainWindow(QMainWindow):
     def start_renderer(self, views: dict | None = None) -> None:
         """A renderer process for the open profile, wired to the twin and the views. `views`:
         {"main"|"second": CameraView} to keep (a restart); else the chosen preset."""
-        loaded = self.session.loaded
-        self.renderer = RendererProcess(str(loaded.path) if loaded.origin == "file" else loaded.label,
-                                        *RENDER_SIZE, prefer=self.prefer_renderer,
-                                        # Draw only when the twin or the camera changed: a static
-                                        # scene must not keep a core busy (2-core lab PCs).
-                                        max_fps=RENDER_MAX_FPS, on_change_only=True)
-        self.renderer.start()
-        self.session.state_changed.connect(self.renderer.set_state)
-        self.twin_view.attach(self.renderer)
+        self.renderer = start_renderer(self.session, self.twin_view, RENDER_SIZE, prefer=self.prefer_renderer,
+                                       # Draw only when the twin or the camera changed: a static
+                                       # scene must not keep a core busy (2-core lab PCs).
+                                       max_fps=RENDER_MAX_FPS, on_change_only=True)
         if views and views.get("main") is not None:
             self.renderer.set_camera(views["main"])
         else:
@@ -222,15 +209,11 @@ class MainWindow(QMainWindow):
         self.twin_view.detach()
         self.second_view.detach()
         if self.controller is not None:
-            self.recording.stop()  # asked first: the process ends it with its summary as it stops
+            self.recordings.control.stop()  # asked first: the process ends it with its summary as it stops
             self.controller.stop()
             self.controller = None
-        if self.renderer is not None:
-            self.renderer.stop()
-            self.renderer = None
-        if self.session is not None:
-            self.session.close()
-            self.session = None
+        close_twin(self.renderer, self.session)
+        self.renderer = self.session = None
 
     # --- the twin follows the pipeline ---------------------------------------------------------
     def _tick(self) -> None:
@@ -262,9 +245,10 @@ class MainWindow(QMainWindow):
 
     def reset_cubes(self) -> None:
         """R: the cubes back on the triangle, logged as a reset while a study phase runs."""
-        self.study_panel.reset_cubes()  # logs, then calls _reset_twin_cubes
+        self.study_link.panel.reset_cubes()  # logs, then calls reset_twin_cubes
 
-    def _reset_twin_cubes(self) -> None:
+    def reset_twin_cubes(self) -> None:
+        """The cubes back on the triangle, unlogged: the Study panel's reset, once it has logged."""
         self.controls.reset_cubes()  # the task's physics holds the cubes; the view follows
 
     # --- study mode (ui/study/window_link.py) ------------------------------------------------------
@@ -275,7 +259,7 @@ class MainWindow(QMainWindow):
         """Offer the default study's interrupted sessions (resume or close; nothing is lost).
         Called once after the window is shown, unless offer_recovery is False; returns the
         dialog (not modal) or None when there is nothing to offer."""
-        return self.study_panel.setup.offer_recovery()
+        return self.study_link.panel.setup.offer_recovery()
 
     def _show_limits(self, profile) -> None:
         """Planes and workspace edited live appear in the twin view at once."""
@@ -353,8 +337,8 @@ class MainWindow(QMainWindow):
     def closeEvent(self, event) -> None:
         self._status_timer.stop()
         self.renderer_watch.timer.stop()
-        self.study_panel.timer.stop()
-        self.study.shut_down()  # a running phase pauses; the next start offers to resume it
+        self.study_link.panel.timer.stop()
+        self.study_link.mode.shut_down()  # a running phase pauses; the next start offers to resume it
         if self.remember:
             self.settings.window_geometry = base64.b64encode(bytes(self.saveGeometry())).decode()
             self.settings.window_state = base64.b64encode(bytes(self.saveState())).decode()

@@ -83,7 +83,7 @@ class PipelineWatch:
         c.trip_estop("the pipeline's process stopped")  # works without the process
         self.banner.show()
         self._lock_editors(True)
-        w.recording.lost("the pipeline's process stopped")
+        w.recordings.control.lost("the pipeline's process stopped")
         w.statusBar().showMessage(f"{gone_message(c)} — every output stopped, E-stop latched", 15_000)
 
     def _came_back(self) -> None:

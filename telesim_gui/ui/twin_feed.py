@@ -39,7 +39,7 @@ class TwinFeed:
         if c is None or w.session is None:
             return
         c.poll()
-        w.study.take_auto_events(c)  # every poll, so none is kept for a later phase
+        w.study_link.mode.take_auto_events(c)  # every poll, so none is kept for a later phase
         cmd = c.latest.get()
         if cmd is None or cmd is self._last_fed:
             return

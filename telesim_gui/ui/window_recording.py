@@ -16,9 +16,9 @@ from telesim_gui.ui.replay.opener import ReplayOpener
 
 class WindowRecording:
     def __init__(self, window, bar):
-        """`window`: the MainWindow (its study, controller, status bar); `bar`: its toolbar."""
+        """`window`: the MainWindow (its study link, controller, status bar); `bar`: its toolbar."""
         self.window = window
-        self.control = RecordingControl(window, window.study)
+        self.control = RecordingControl(window, window.study_link.mode)
         self.replays = ReplayOpener(window)
         bar.addSeparator()
         self.record_action = add_action(window, "Record", "F9", self.toggle, checkable=True,
@@ -33,7 +33,7 @@ class WindowRecording:
         self.label.setStyleSheet("color: #b00020; font-weight: bold;")
         window.statusBar().insertPermanentWidget(0, self.label)
         self.control.changed.connect(self.show)
-        window.study_panel.record_phases_box.toggled.connect(lambda on: setattr(self.control, "record_phases", on))
+        window.study_link.panel.record_phases_box.toggled.connect(lambda on: setattr(self.control, "record_phases", on))
 
     def toggle(self, on: bool) -> None:
         if on and not self.control.path:

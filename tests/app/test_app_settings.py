@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from telesim_gui.core.app_settings import AppSettings
 
 
@@ -24,6 +26,16 @@ def test_a_corrupt_file_gives_the_defaults_and_one_message():
     path.write_text("{not json")
     settings, problem = AppSettings.load()
     assert settings == AppSettings() and "could not be read" in problem
+    assert path.with_suffix(".json.corrupt").exists()
+
+
+@pytest.mark.parametrize("content", [b"[" * 10_000_000, b"[" * 100_000], ids=["10 MB", "100 kB deep"])
+def test_a_huge_or_deeply_nested_file_gives_the_defaults_and_one_message(content):
+    path = AppSettings.path()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(content)
+    settings, problem = AppSettings.load()
+    assert settings == AppSettings() and "using defaults" in problem and "\n" not in problem
     assert path.with_suffix(".json.corrupt").exists()
 
 

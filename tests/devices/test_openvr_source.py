@@ -1,4 +1,4 @@
-"""SteamVR controllers and trackers through OpenVR, against tests/support/fake_openvr.py, a
+"""SteamVR controllers and trackers through OpenVR, against telesim_gui/testing/fake_openvr.py, a
 stand-in for pyopenvr (no SteamVR can run here). Every wait is bounded."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import pytest
 
 from telesim_gui.core.devices.openvr.openvr_source import OpenVRSource, pose_from_matrix
 from telesim_gui.core.twin.transforms import quat_to_matrix
-from tests.support import fake_openvr as vr
-from tests.support.fake_openvr import FakeDevice, FakeSteamVR, install
+from telesim_gui.testing import fake_openvr as vr
+from telesim_gui.testing.fake_openvr import FakeDevice, FakeSteamVR, install
 
 HMD, INDEX_A, INDEX_B = 0, 3, 4
 

@@ -1,5 +1,5 @@
 """ROS robot outputs and Baxter's gripper through rosbridge (roslibpy), against a
-rosbridge-protocol stand-in on 127.0.0.1 (tests/support/rosbridge_server.py). Bounded waits."""
+rosbridge-protocol stand-in on 127.0.0.1 (telesim_gui/testing/rosbridge_server.py). Bounded waits."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from telesim_gui.core.devices import registry
 from telesim_gui.core.devices.driver import DriverContext
 from telesim_gui.core.devices.ros import bridge, robot_output
 from telesim_gui.core.messages.command import GripperCommand, JointCommand
+from telesim_gui.testing.rosbridge_server import RosbridgeServer
 from tests.devices.test_ros_source import wait_until
-from tests.support.rosbridge_server import RosbridgeServer
 
 UR3_Q = [0.1, -1.2, 1.3, -0.4, 1.5, 0.6]
 BAXTER_Q = [0.01, -0.55, 0.02, 0.75, 0.03, 1.26, 0.04]

@@ -1,5 +1,5 @@
 """ROS pose source through rosbridge (roslibpy), against a rosbridge-protocol stand-in on
-127.0.0.1 (tests/support/rosbridge_server.py). Every wait is bounded."""
+127.0.0.1 (telesim_gui/testing/rosbridge_server.py). Every wait is bounded."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from telesim_gui.core.devices import registry
 from telesim_gui.core.devices.driver import DriverContext
 from telesim_gui.core.devices.ros import bridge, messages, pose_source
 from telesim_gui.core.devices.ros.pose_source import RosPoseSource
-from tests.support.rosbridge_server import RosbridgeServer
+from telesim_gui.testing.rosbridge_server import RosbridgeServer
 
 POSE = {"position": {"x": 0.31, "y": -0.12, "z": 0.25},
         "orientation": {"x": 0.0, "y": 0.7071068, "z": 0.0, "w": 0.7071068}}
@@ -76,8 +76,8 @@ def next_sample(source, before, server, topic, msg):
     return wait_until(lambda: (s := source.latest()) is not None and s is not before and s)
 
 
-def test_the_telesim_publisher_topics_become_samples(server, opened):
-    source = opened(f"ros://127.0.0.1:{server.port}/right/pose?trigger=/right_hand/trigger")
+def test_a_typed_posestamped_topic_and_a_trigger_become_samples(server, opened):
+    source = opened(f"ros://127.0.0.1:{server.port}/right/pose?trigger=/right_hand/trigger&type=PoseStamped")
     connected(source, server, "/right/pose", "/right_hand/trigger")
     subscribes = {m["topic"]: m for m in server.ops("subscribe")}
     assert subscribes["/right/pose"]["type"] == "geometry_msgs/PoseStamped"
@@ -105,7 +105,7 @@ def test_a_senseglove_closure_is_the_grip_and_an_engage_topic_gates(server, open
     source = opened(f"ros://127.0.0.1:{server.port}/glove/pose?grip=/glove/closure"
                     "&engage=/glove/engage&frame=steamvr")
     connected(source, server, "/glove/pose", "/glove/closure", "/glove/engage")
-    assert {m["topic"]: m["type"] for m in server.ops("subscribe")}["/glove/closure"] == "std_msgs/Float32"
+    assert {m["topic"]: m.get("type") for m in server.ops("subscribe")}["/glove/closure"] == "std_msgs/Float32"
     sample = next_sample(source, None, server, "/glove/pose", stamped(1))
     assert (sample.grip, sample.engage, sample.frame) == (0.0, False, "steamvr")  # no engage yet
 
@@ -156,7 +156,7 @@ def test_type_auto_lets_rosbridge_infer_and_reads_a_bare_pose(server, opened, mo
 
 
 def test_bridge_down_is_an_error_naming_it_and_back_is_connected(server, opened):
-    source = opened(f"ros://127.0.0.1:{server.port}/right/pose")
+    source = opened(f"ros://127.0.0.1:{server.port}/right/pose?type=PoseStamped")
     connected(source, server, "/right/pose")
     server.stop()
     wait_until(lambda: source.status().state == "error")
@@ -197,8 +197,8 @@ def test_sources_share_one_connection_and_close_promptly(server, opened):
 def test_spec_round_trip_and_defaults():
     values = RosPoseSource.parse_spec("ros://robot.local/right/pose?trigger=/right_hand/trigger")
     assert values["port"] == 9090 and values["topic"] == "/right/pose"
-    assert values["msg_type"] == "PoseStamped" and values["engage"] is None
-    spec = "ros://robot.local:9090/right/pose?trigger=/right_hand/trigger&grip=/g&type=auto"
+    assert values["msg_type"] == "auto" and values["engage"] is None  # auto: Pose and PoseStamped
+    spec = "ros://robot.local:9090/right/pose?trigger=/right_hand/trigger&grip=/g&type=Pose"
     assert RosPoseSource.format_spec(RosPoseSource.parse_spec(spec)) == spec
     with pytest.raises(ValueError, match="type"):
         RosPoseSource.parse_spec("ros://h/p?type=Twist")

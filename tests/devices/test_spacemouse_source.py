@@ -1,5 +1,5 @@
 """SpaceMouse as a velocity pose source: the integrator's arithmetic, then the driver against
-tests/support/fake_pyspacemouse.py, a stand-in for pyspacemouse (no device here). Every wait is
+telesim_gui/testing/fake_pyspacemouse.py, a stand-in for pyspacemouse (no device here). Every wait is
 bounded."""
 
 from __future__ import annotations
@@ -23,7 +23,12 @@ from telesim_gui.core.devices.spacemouse.spacemouse_source import (
     dead_banded,
 )
 from telesim_gui.core.twin.transforms import angle_between, quat_from_rpy, quat_multiply
-from tests.support.fake_pyspacemouse import ButtonState, FakeSpaceMouse, SpaceNavigator, install
+from telesim_gui.testing.fake_pyspacemouse import (
+    ButtonState,
+    FakeSpaceMouse,
+    SpaceNavigator,
+    install,
+)
 
 HOME_P = np.array([0.3, -0.1, 0.4])
 HOME_Q = quat_from_rpy([math.pi, 0.0, 0.5])  # tool pointing down, as a UR's TCP at home

@@ -1,4 +1,4 @@
-"""The T42 driver against a pty stand-in for its Arduino (tests/support/arduino_t42.py): the
+"""The T42 driver against a pty stand-in for its Arduino (telesim_gui/testing/arduino_t42.py): the
 100 Hz command stream with offsets, readings back, the host-side force limit, garbage, unplug
 and replug, the E-stop, and choosing the port."""
 
@@ -15,7 +15,7 @@ from telesim_gui.core.devices.registry import open_driver
 from telesim_gui.core.devices.t42.gripper import T42Gripper
 from telesim_gui.core.devices.t42.protocol import PwmReading
 from telesim_gui.core.messages.command import GripperCommand
-from tests.support.arduino_t42 import ArduinoT42, ticks
+from telesim_gui.testing.arduino_t42 import ArduinoT42, ticks
 
 CONTACT = 75.0  # the stand-in's cube, motor degrees: right (offset 10) meets it at 65, left (20) at 55
 

@@ -1,4 +1,4 @@
-"""UR robot over RTDE: the servoJ stream against tests/support/fake_ur_rtde.py, a stand-in for
+"""UR robot over RTDE: the servoJ stream against telesim_gui/testing/fake_ur_rtde.py, a stand-in for
 ur_rtde's rtde_control / rtde_receive modules.
 
 What these tests cannot check — that a real controller accepts the stream (servoJ timing, its

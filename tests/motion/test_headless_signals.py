@@ -17,7 +17,7 @@ import pytest
 from mcap.reader import make_reader
 
 from telesim_gui.core.config.registry import load_profile
-from tests.support.rosbridge_server import RosbridgeServer
+from telesim_gui.testing.rosbridge_server import RosbridgeServer
 
 SUMMARY = re.compile(r"ur3_t42: (\d+) commands at [\d.]+ Hz from script:figure8; .*wrote (\d+) rows to ")
 RECORDED = re.compile(r"recorded (\d+) of (\d+) messages to ")

@@ -5,14 +5,7 @@ from __future__ import annotations
 import pytest
 
 from telesim_gui.core.recording.playback import Playback
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
+from telesim_gui.testing.clock import FakeClock
 
 
 @pytest.fixture

@@ -17,6 +17,7 @@ from telesim_gui.core.study.protocol import Protocol
 from telesim_gui.core.study.protocol_loader import load_protocol
 from telesim_gui.core.study.records import Participant
 from telesim_gui.core.study.session import Step, StudySession
+from telesim_gui.testing.clock import FakeClock
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -41,17 +42,6 @@ if __name__ == "__main__":
         print(event.event_id, flush=True)
         n += 1
 """
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def advance(self, seconds: float) -> None:
-        self.now += seconds
 
 
 def test_every_event_logged_before_a_sigkill_is_in_the_journal(tmp_path):

@@ -12,17 +12,7 @@ from telesim_gui.core.study.protocol import Protocol
 from telesim_gui.core.study.protocol_loader import load_protocol
 from telesim_gui.core.study.records import Participant
 from telesim_gui.core.study.session import SessionStateError, Step, StudySession
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 5000.0  # monotonic clocks do not start at 0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def advance(self, seconds: float) -> None:
-        self.now += seconds
+from telesim_gui.testing.clock import FakeClock
 
 
 def protocol(**changes) -> Protocol:

@@ -1,5 +1,5 @@
 """A stand-in for a ROS robot arm (no ROS can run here) behind the rosbridge stand-in
-(tests/support/rosbridge_server.py): what a forward_position_controller and a
+(telesim_gui/testing/rosbridge_server.py): what a forward_position_controller and a
 joint_state_broadcaster do, seen from rosbridge.
 
 It takes the std_msgs/Float64MultiArray commands a client publishes on the command topic (read
@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from tests.support.rosbridge_server import RosbridgeServer
+from telesim_gui.testing.rosbridge_server import RosbridgeServer
 
 TICK_S = 0.005  # how often commands are looked for: their stamps are this exact
 

@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from telesim_gui.core.teleop.commands import ApplyLimits
 from telesim_gui.core.rig.robot_feed import START_TOLERANCE_RAD
+from telesim_gui.core.teleop.commands import ApplyLimits
 from telesim_gui.core.teleop.snapshot import take
 from tests.support import standin_robot
 from tests.support.standin_robot import StandInRobot
@@ -41,6 +41,10 @@ def _wait(predicate, timeout=10.0):
 
 
 def _engage(c):
+    # As an experimenter would: engage once the window shows nothing but "not engaged" (after an
+    # E-stop reset the twin first re-syncs with the robot, and an edge during that hold is spent).
+    assert _wait(lambda: not c.status().estopped and c.status().hold_reason in ("", "not engaged")), \
+        c.status().hold_reason
     c.virtual.set_engage(False)
     time.sleep(0.05)
     c.set_engaged(True)

@@ -1,6 +1,6 @@
 """The ROS robot output (ros://, RosRobotOutput) in a running session, against a ROS arm that
 lags, stops following, goes quiet and loses its rosbridge: real websockets on loopback to the
-rosbridge stand-in (tests/support/rosbridge_server.py) and a stand-in arm behind it that takes
+rosbridge stand-in (telesim_gui/testing/rosbridge_server.py) and a stand-in arm behind it that takes
 the forward_position_controller's commands and publishes sensor_msgs/JointState
 (tests/support/ros_arm.py). The rules are docs/safety.md's: a hold ends motion until a fresh
 engage, the twin takes the robot's joints whenever the robot is not commanded, and the first

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from tests.support.arduino_t42 import ArduinoT42, ticks
+from telesim_gui.testing.arduino_t42 import ArduinoT42, ticks
 
 
 @pytest.fixture

@@ -34,7 +34,7 @@ def dialog(qtbot, ur3_copy, applied):
 
 
 def marked(dlg: LimitsDialog) -> dict[tuple, str]:
-    return {loc: w.toolTip() for loc, w in dlg._editors.items() if w.property("problem")}
+    return dlg.marked()
 
 
 def lines(dlg: LimitsDialog) -> list[str]:
@@ -134,7 +134,8 @@ def test_removing_a_plane_removes_its_row(dialog):
     assert [p.name for p in dialog.draft.planes] == ["behind the base"]
     assert dialog.plane_table.rowCount() == 1
     assert dialog.findChild(object, "safety.planes.0.name").text() == "behind the base"
-    assert ("safety", "planes", 1, "name") not in dialog._editors
+    with pytest.raises(KeyError):
+        dialog.editor(("safety", "planes", 1, "name"))
 
 
 def test_reach_problems_found_on_save_are_shown_and_nothing_is_written(dialog, ur3_copy, applied, qtbot):

@@ -29,9 +29,9 @@ def test_open_recording_shows_a_replay_window_and_a_bad_file_is_a_message(qtbot,
     qtbot.addWidget(window)
     window.show()
     try:
-        window.open_recording(str(recording))
-        qtbot.waitUntil(lambda: bool(window.replays.windows), timeout=30_000)
-        replay = window.replays.windows[0]
+        window.recordings.open(str(recording))
+        qtbot.waitUntil(lambda: bool(window.recordings.replays.windows), timeout=30_000)
+        replay = window.recordings.replays.windows[0]
         commands = [r.value for r in Recording(recording, {COMMAND})]
         assert replay.timeline.duration == pytest.approx(commands[-1].t - commands[0].t, abs=0.01)
         middle = commands[len(commands) // 2]
@@ -43,13 +43,13 @@ def test_open_recording_shows_a_replay_window_and_a_bad_file_is_a_message(qtbot,
         bad = tmp_path / "notes.mcap"
         bad.write_text("not a recording")
         failures = []
-        window.replays.failed.connect(failures.append)
-        window.open_recording(str(bad))
+        window.recordings.replays.failed.connect(failures.append)
+        window.recordings.open(str(bad))
         qtbot.waitUntil(lambda: bool(failures), timeout=10_000)
         assert "notes.mcap" in failures[0] and "Traceback" not in failures[0]
-        assert len(window.replays.windows) == 1
+        assert len(window.recordings.replays.windows) == 1
         replay.close()
-        qtbot.waitUntil(lambda: not window.replays.windows)
+        qtbot.waitUntil(lambda: not window.recordings.replays.windows)
     finally:
         window.close()
 

@@ -88,7 +88,7 @@ def wheel(widget: QWidget, notches: int = 1) -> bool:
 
 
 def test_the_virtual_controllers_keys_move_the_hand_whatever_toolbar_widget_has_focus(qtbot, window):
-    toolbar = window.toolbar
+    toolbar = window.controls.toolbar
     # The boxes and the E-stop button take no focus now, but a program (or Tab, once) may give it
     # them: each is given the focus, and so is any other toolbar widget that would take it.
     named = [window.profile_box, window.view_box, window.estop_button]
@@ -168,7 +168,7 @@ def test_space_and_esc_trip_the_estop_from_a_number_field_and_space_types_in_tex
     qtbot.waitUntil(lambda: not estop_latched(c), timeout=10_000)
     # Where a person types text (a note), Space is a space.
     window.docks.docks["study"].raise_()
-    note = window.study_panel.note_edit
+    note = window.study_link.panel.note_edit
     note.setEnabled(True)
     note.show()  # as N shows it
     note.clear()
@@ -321,9 +321,9 @@ def every_control(qtbot, win) -> None:
     panel.disconnect_source()
     panel.use("gripper", "sim")
     panel.robot_row.connect()
-    win.record_action.trigger()
-    win.record_action.trigger()
-    win.study_panel.autopilot_button.click()
+    win.recordings.record_action.trigger()
+    win.recordings.record_action.trigger()
+    win.study_link.panel.autopilot_button.click()
     win.controller.limits.set_speed_scale(0.5)  # a live edit, as the (disabled) Safety dock would
     win.twin_view.target_drag_started.emit((0.3, 0.0, 0.2))
     win.twin_view.target_dragged.emit((0.31, 0.0, 0.2))
@@ -391,14 +391,14 @@ def test_the_autopilot_asks_before_it_drives_a_real_robot(qtbot, own_window, rob
     win = own_window
     c = win.controller
     connect_robot(qtbot, win, robot)
-    win.study_panel.autopilot_button.click()
+    win.study_link.panel.autopilot_button.click()
     text = answer(qtbot, win, yes=False, name="confirm-autopilot")
     assert text.startswith("The autopilot will move the real robot") and "udp-robot" in text
-    assert c.source_is_virtual and not win.study_panel.autopilot_button.isChecked()
+    assert c.source_is_virtual and not win.study_link.panel.autopilot_button.isChecked()
     assert not c.status().operator_enabled
-    win.study_panel.autopilot_button.click()
+    win.study_link.panel.autopilot_button.click()
     answer(qtbot, win, yes=True, name="confirm-autopilot")
     qtbot.waitUntil(lambda: c.source_name.startswith("autopilot") and win.engage_action.isChecked(), timeout=20_000)
-    assert win.study_panel.autopilot_button.isChecked()
-    win.study_panel.autopilot_button.click()  # off: the virtual controller, disengaged
+    assert win.study_link.panel.autopilot_button.isChecked()
+    win.study_link.panel.autopilot_button.click()  # off: the virtual controller, disengaged
     qtbot.waitUntil(lambda: c.source_is_virtual and not win.engage_action.isChecked(), timeout=20_000)

@@ -1,4 +1,4 @@
-"""Does the recorder keep up with a full-rate session? `python -m telesim_gui.core.bench.recorder_bench`
+"""Does the recorder keep up with a full-rate session? `telesim-gui bench-recorder`
 
 Feeds a SessionRecorder what a 500 Hz session hands it — each cycle a new pose sample (the worst
 case: a 500 Hz tracker, not 90 Hz), the target, the command and the timing — for `--seconds` of
@@ -9,10 +9,7 @@ and the file's size. At --speed 1 it is a real session's load; above it, the mar
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -67,19 +64,3 @@ def bench_recorder(path: Path, seconds: float = 600.0, rate_hz: float = 500.0, s
                                "max": round(float(took.max()) * 1e6, 1)},
             "file_mb": round(path.stat().st_size / 1e6, 2), "error": recorder.error}
 
-
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=600.0, help="session seconds (default 600)")
-    parser.add_argument("--rate", type=float, default=500.0, help="cycles per session second")
-    parser.add_argument("--speed", type=float, default=0.0, help="× real time (0: as fast as possible)")
-    parser.add_argument("--out", type=Path, help="the MCAP file (default: a temporary one, removed)")
-    args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        result = bench_recorder(args.out or Path(tmp) / "bench.mcap", args.seconds, args.rate, args.speed)
-    print(json.dumps(result, indent=2))
-    return 0 if result["dropped"] == 0 and result["error"] is None else 1
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -53,7 +53,7 @@ def _joint_checks(profile: RobotProfile, model: UrdfModel, file: str) -> list[Pr
         if link not in model.links:
             problems.append(Problem(file, field, f"no link '{link}' in the URDF"))
     chain = None
-    if not problems:
+    if arm.base_link in model.links and arm.tcp_link in model.links:  # the rest is said either way
         try:
             chain = model.movable_chain(arm.base_link, arm.tcp_link)
         except ValueError as exc:

@@ -40,8 +40,9 @@ from telesim_gui.core.config.yaml_io import (
     dump_yaml,
     patch_yaml_text,
     plain_data,
-    read_yaml,
+    read_yaml_text,
 )
+from telesim_gui.core.config.yaml_limits import PROFILE_LIMITS
 
 
 class LimitsSaveError(Exception):
@@ -126,8 +127,7 @@ def _candidate(draft: LimitsDraft, loaded: LoadedProfile, target: Path | None = 
     label = problem_file(target, variant)
     try:  # the loader's own message for a file that no longer reads
         current = parse_profile(loaded.path, variant)
-        source_text = loaded.path.read_text(encoding="utf-8")
-        source_raw = read_yaml(loaded.path)
+        source_text, source_raw = read_yaml_text(loaded.path, PROFILE_LIMITS)
     except ProfileInvalid as exc:
         raise _Unreadable(exc.problems) from None
     except (OSError, YamlSyntaxError) as exc:  # it changed between two reads

@@ -12,6 +12,7 @@ from pydantic import BaseModel, ValidationError
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
 from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
+from telesim_gui.core.config.yaml_limits import PROFILE_LIMITS
 
 
 def deep_merge(base: dict, overlay: dict) -> dict:
@@ -80,12 +81,59 @@ def problems_from_validation(exc: ValidationError, raw, file: str,
     """One Problem per validation error of `raw` (loaded into `root`), in file order."""
     problems = []
     for err in exc.errors():
-        loc = tuple(err["loc"])
-        # pydantic reports tuple members by position; drop its internal union tags.
-        loc = tuple(k for k in loc if not (isinstance(k, str) and k.startswith("function-")))
+        loc = _clean(err["loc"])
         field, parent_model = field_path(loc, raw, root)
         problems.append(Problem(file, field, _message(err, parent_model, loc)))
     return problems
+
+
+def _clean(loc) -> tuple:
+    # pydantic reports tuple members by position; drop its internal union tags.
+    return tuple(k for k in loc if not (isinstance(k, str) and k.startswith("function-")))
+
+
+def _drop(raw, loc: tuple) -> None:
+    node = raw
+    for key in loc[:-1]:
+        try:
+            node = node[key]
+        except (KeyError, IndexError, TypeError):
+            return  # already gone with an outer part
+    if isinstance(node, dict):
+        node.pop(loc[-1], None)
+
+
+def _set_aside(loc: tuple, root: type[BaseModel]) -> tuple | None:
+    """The location of the outermost part with a default on the way to `loc`, or None: leaving it
+    out gives the default, which validates, while a required part has nothing to fall back on."""
+    model: type[BaseModel] | None = root
+    for depth, key in enumerate(loc):
+        if isinstance(key, int):
+            continue  # a list item: the model stays the item's
+        if model is None or key not in model.model_fields:
+            return None
+        if not model.model_fields[key].is_required():
+            return loc[:depth + 1]
+        model = _sub_model(model, key)
+    return None
+
+
+def readable_part(raw: dict, exc: ValidationError, root: type[BaseModel] = RobotProfile) -> BaseModel | None:
+    """`raw` validated once the faults `exc` found are set aside — unknown keys dropped, a faulty
+    part that has a default left to it — so the checks after structure (names against the URDF,
+    robots a protocol names) still run and report in the same pass. Never loaded for use; None
+    where a required part is wrong, since later checks would then be guessing."""
+    salvaged = copy.deepcopy(raw)
+    for err in exc.errors():
+        loc = _clean(err["loc"])
+        aside = loc if err["type"] == "extra_forbidden" else _set_aside(loc, root)
+        if not aside:
+            return None
+        _drop(salvaged, aside)
+    try:
+        return root.model_validate(salvaged)
+    except ValidationError:
+        return None
 
 
 def parse_profile(path: Path, variant: str | None = None) -> RobotProfile:
@@ -94,7 +142,7 @@ def parse_profile(path: Path, variant: str | None = None) -> RobotProfile:
     if not Path(path).is_file():
         raise ProfileInvalid([Problem(file, "", "file not found")])
     try:
-        raw = read_yaml(path)
+        raw = read_yaml(path, PROFILE_LIMITS)
     except YamlSyntaxError as exc:
         where = f"line {exc.line}" if exc.line else ""
         raise ProfileInvalid([Problem(file, where, str(exc))]) from None
@@ -115,4 +163,4 @@ def parse_profile(path: Path, variant: str | None = None) -> RobotProfile:
     try:
         return RobotProfile.model_validate(raw)
     except ValidationError as exc:
-        raise ProfileInvalid(problems_from_validation(exc, raw, file)) from None
+        raise ProfileInvalid(problems_from_validation(exc, raw, file), readable_part(raw, exc)) from None

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -21,10 +22,15 @@ class Problem:
 
 
 class ProfileInvalid(Exception):
-    """A profile failed to load; `problems` holds every line to show, in file order."""
+    """A profile failed to load; `problems` holds every line to show, in file order.
 
-    def __init__(self, problems: list[Problem]):
+    `readable` is the file as far as it validates with its faults set aside (loader.readable_part):
+    the checks that come after structure run on it, so one pass reports the faults of both.
+    """
+
+    def __init__(self, problems: list[Problem], readable: Any = None):
         self.problems = problems
+        self.readable = readable
         super().__init__("\n".join(str(p) for p in problems))
 
 

@@ -21,6 +21,7 @@ from telesim_gui.core.config.loader import parse_profile
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, problem_file
 from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
+from telesim_gui.core.config.yaml_limits import PROFILE_LIMITS
 from telesim_gui.core.model.assemble import AssembledModel
 
 DEFAULT_PROFILE = "ur3_t42"
@@ -86,7 +87,7 @@ def _entries_in(folder: Path, origin: Origin) -> list[ProfileEntry]:
     for path in sorted(folder.glob("*.yaml")):
         variants: tuple[str, ...] = ()
         try:
-            raw = read_yaml(path)
+            raw = read_yaml(path, PROFILE_LIMITS)
             if isinstance(raw, dict) and isinstance(raw.get("variants"), dict):
                 variants = tuple(raw["variants"])
         except (YamlSyntaxError, OSError):
@@ -121,22 +122,68 @@ def resolve(ref: str | Path) -> tuple[Path, Origin, str | None]:
     raise ProfileInvalid([Problem(ref, "", f"no robot profile of that name (known: {known})")])
 
 
+def checked_structure(path: Path, variant: str | None) -> tuple[RobotProfile, AssembledModel]:
+    """One profile file (as one of its variants) validated and checked against its URDF; raises
+    ProfileInvalid with the faults of both at once, where the file reads at all."""
+    from telesim_gui.core.config.checks import check_against_model
+
+    file = problem_file(path, variant)
+    try:
+        profile = parse_profile(path, variant)
+    except ProfileInvalid as exc:
+        if exc.readable is None:
+            raise
+        # The URDF's checks on what did validate, so its faults come out in the same pass.
+        _, below = check_against_model(exc.readable, path, file)
+        raise ProfileInvalid(exc.problems + [p for p in below if p not in exc.problems]) from None
+    assembled, problems = check_against_model(profile, path, file)
+    if problems:
+        raise ProfileInvalid(problems)
+    return profile, assembled
+
+
 def load_profile(ref: str | Path = DEFAULT_PROFILE, *, deep: DeepCheck) -> LoadedProfile:
     """Load and validate a profile, then run `deep` on it (say, the twin's reach checks).
 
     `deep` has no default on purpose: a caller says whether the slow checks run (deep=False
     for none). Raises ProfileInvalid with every problem found, one line each.
     """
-    from telesim_gui.core.config.checks import check_against_model
-
     check = deep_check(deep)
     path, origin, variant = resolve(ref)
-    profile = parse_profile(path, variant)
-    assembled, problems = check_against_model(profile, path, problem_file(path, variant))
-    if problems:
-        raise ProfileInvalid(problems)
+    profile, assembled = checked_structure(path, variant)
     loaded = LoadedProfile(profile, path, origin, variant, assembled)
     problems = check(loaded) if check else []
     if problems:
         raise ProfileInvalid(problems)
     return loaded
+
+
+def variant_problems(ref: str | Path) -> list[Problem]:
+    """For a file checked without naming a variant (`robot check baxter`): the faults of each of
+    its variants, structure and URDF, that the base profile does not have itself (those are said
+    once, for the base). Empty when the reference names a variant or cannot be read at all."""
+    try:
+        path, _, variant = resolve(ref)
+        raw = read_yaml(path, PROFILE_LIMITS) if variant is None and path.is_file() else None
+    except (ProfileInvalid, YamlSyntaxError, OSError):
+        return []  # the base's own check says what is wrong
+    variants = raw.get("variants") if isinstance(raw, dict) else None
+    if not isinstance(variants, dict) or not variants:
+        return []
+    base = _problems_of(path, None)
+    # Said already: a fault the variant inherits from the base, or one the base's check names at
+    # the same field in other words (a variant that is not a mapping: `variants.NAME`).
+    said = {(p.field, p.message) for p in base} | {(p.file, p.field) for p in base}
+    found = []
+    for name in variants:
+        if isinstance(name, str):
+            found += [p for p in _problems_of(path, name) if not {(p.field, p.message), (p.file, p.field)} & said]
+    return found
+
+
+def _problems_of(path: Path, variant: str | None) -> list[Problem]:
+    try:
+        checked_structure(path, variant)
+    except ProfileInvalid as exc:
+        return exc.problems
+    return []

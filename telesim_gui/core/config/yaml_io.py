@@ -1,5 +1,6 @@
-"""YAML in and out: safe loading that refuses duplicate keys, stable and readable dumping, and
-rewriting only the changed values of a YAML text, so a person's comments and layout survive a save."""
+"""YAML in and out: safe loading within a file's limits (yaml_limits.py) that refuses duplicate
+keys, stable and readable dumping, and rewriting only the changed values of a YAML text, so a
+person's comments and layout survive a save."""
 
 from __future__ import annotations
 
@@ -7,8 +8,19 @@ from pathlib import Path
 
 import yaml
 
+from telesim_gui.core.config.yaml_limits import (
+    EventParser,
+    YamlLimits,
+    YamlSyntaxError,
+    check_shape,
+    read_bounded_bytes,
+)
 
-class _StrictLoader(yaml.SafeLoader):
+__all__ = ["YamlLimits", "YamlSyntaxError", "dump_yaml", "patch_yaml_text", "plain_data", "read_yaml",
+           "read_yaml_text"]
+
+
+class _StrictLoader(EventParser):
     """safe_load, except that a key written twice is an error instead of the last one winning."""
 
 
@@ -27,19 +39,22 @@ def _mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
 
 
-class YamlSyntaxError(ValueError):
-    def __init__(self, message: str, line: int | None):
-        self.line = line
-        super().__init__(message)
+def read_yaml(path: Path, limits: YamlLimits):
+    """The data of one YAML file, read only within `limits`: every file the app reads comes here.
+    Raises YamlSyntaxError (YamlOverLimit past a limit) with one line to show, or OSError."""
+    return read_yaml_text(path, limits)[1]
 
 
-def read_yaml(path: Path):
+def read_yaml_text(path: Path, limits: YamlLimits) -> tuple[str, object]:
+    """(the text, its data) from one read of the file, within `limits` (see read_yaml)."""
+    data = read_bounded_bytes(path, limits)  # the size, before anything is decoded or parsed
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = data.decode("utf-8")
     except UnicodeDecodeError:
         raise YamlSyntaxError("is not UTF-8 text", None) from None
     try:
-        return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
+        check_shape(text, limits)  # depth and value count, before the (recursive) tree is built
+        return text, yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None

@@ -100,6 +100,10 @@ class PoseSource(Driver, abc.ABC):
     all three may be called from any thread.
     """
 
+    # How long the pipeline's watchdog lets this source stay silent before it holds the arm (s);
+    # None: the pipeline's own setting (100 ms). Network sources that stall (rosbridge) set more.
+    watchdog_s: float | None = None
+
     def __init__(self, name: str) -> None:
         self.name = name
         self._latest: LatestValue[PoseSample] = LatestValue()

@@ -288,7 +288,7 @@ class MotionPipeline(LiveLimits):
             self._release_for_hold(self.robot_hold)
         if self.clutch.engaged and self.watchdog.expired(now):
             self.counters.watchdog_trips += 1
-            self._release_for_hold(f"no valid sample for {self.settings.watchdog_s * 1000:.0f} ms: engage again")
+            self._release_for_hold(f"no valid sample for {self.watchdog.timeout_s * 1000:.0f} ms: engage again")
         if self.pending_limits is not None:
             self._finish_pending_limits()
 

@@ -105,6 +105,7 @@ class PipelineRunner:
         # 41 000 objects of a Baxter controller, measured; under 0.01 ms once they are frozen).
         gc.freeze()
         step, sinks, clock, period = self.pipeline.step, self.sinks, self.clock, self.period
+        watchdog = getattr(self.pipeline, "watchdog", None)  # the naive baseline has none
         start = self.started_at = clock()
         last_sample = None
         k = 0  # the slot computed next
@@ -123,7 +124,10 @@ class PipelineRunner:
                 if not self.inbox.empty():
                     self._drain()
                 began = clock()
-                sample = self.source.latest()
+                source = self.source
+                if watchdog is not None:  # each cycle: the window may have swapped the source
+                    watchdog.use(getattr(source, "watchdog_s", None))
+                sample = source.latest()
                 cmd = step(sample, k * period)
                 done = clock()
                 self.cycle_s.append(done - began)

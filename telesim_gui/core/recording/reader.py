@@ -1,9 +1,11 @@
 """Reading a session recording back as typed values, including one a crash cut short.
 
-A file the recorder finished ends in a summary; one cut by a crash ends somewhere inside a chunk.
-Both are read front to back with the mcap stream reader, and at the first record that cannot be
-read whole the reading stops quietly (`Recording.complete` tells which it was): everything up to
-the last complete chunk comes back. Only a file that is not MCAP at all is refused.
+A file the recorder finished ends in a summary. One whose process was killed ends in the
+provisional Footer of its last checkpoint (durable.py), with no summary; one cut inside a write
+(or by another program's crash) ends somewhere inside a chunk. All are read front to back with
+the mcap stream reader, and at the first record that cannot be read whole the reading stops
+quietly (`Recording.complete` tells whether the recorder closed the file): everything up to the
+last complete chunk comes back. Only a file that is not MCAP at all is refused.
 """
 
 from __future__ import annotations
@@ -20,6 +22,22 @@ from mcap.records import Channel, Footer, Message, Metadata
 from mcap.stream_reader import StreamReader
 
 from telesim_gui.core.recording.channels import CHANNELS
+
+
+def _codec_errors() -> tuple[type[Exception], ...]:
+    """What the chunk decompressors raise for damaged data: their own types, not McapError."""
+    errors: list[type[Exception]] = [RuntimeError]  # lz4.frame's
+    try:
+        import zstandard
+
+        errors.append(zstandard.ZstdError)
+    except ImportError:
+        pass
+    return tuple(errors)
+
+
+# A record cut short, or a chunk whose bytes are damaged: everything before it was whole.
+CUT = (McapError, EOFError, ValueError, struct.error, *_codec_errors())
 
 
 class RecordingUnreadable(ValueError):
@@ -41,7 +59,7 @@ class Recording:
         self.path = Path(path)
         self.topics = topics
         self.metadata: dict[str, str] = {}
-        self.complete = False  # True once the footer was read: the recorder closed the file
+        self.complete = False  # True once a Footer with a summary was read: the recorder closed the file
         self.start_ns: int | None = None
         try:
             with self.path.open("rb") as fh:
@@ -62,8 +80,8 @@ class Recording:
                     return
                 except InvalidMagic as exc:
                     raise RecordingUnreadable(f"{self.path}: not an MCAP recording") from exc
-                except (McapError, EOFError, ValueError, struct.error):
-                    return  # cut short (a crash): everything before this record was whole
+                except CUT:
+                    return  # cut short (a crash) or damaged: everything before this record was whole
                 if isinstance(record, Channel):
                     channels[record.id] = record
                 elif isinstance(record, Metadata) and record.name == "recording":
@@ -74,7 +92,8 @@ class Recording:
                     if yielded is not None:
                         yield yielded
                 elif isinstance(record, Footer):
-                    self.complete = True
+                    # A checkpoint's provisional Footer points to no summary: the process died.
+                    self.complete = record.summary_start != 0
 
     def _decode(self, channel: Channel | None, message: Message) -> Recorded | None:
         if channel is None or channel.topic not in CHANNELS:

@@ -8,13 +8,17 @@ Sizing: a full-rate session is ~2,000 messages a second (sample, target, command
 cycle at 500 Hz); the writer keeps up with several times that (see the notes' measurement), so the
 queue only has to ride out a stall of the disk or the writer: 60,000 values is 30 s of one, a few
 tens of MB at most. The chunk in progress is closed every FLUSH_S of wall time (and whenever it
-passes CHUNK_BYTES), so a crash loses at most about a second: what was queued and the open chunk.
+passes CHUNK_BYTES), and a file recorder then checkpoints (durable.py): the file on disk is a
+whole MCAP file ending in a Footer, fsynced. So a kill or a power cut loses at most what was
+queued and the chunk since the last checkpoint — about FLUSH_S — and leaves a file every MCAP
+reader opens; close() writes the summary.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import json
+import os
 import queue
 import threading
 import time
@@ -25,6 +29,7 @@ from typing import Any, BinaryIO
 from mcap.writer import CompressionType, Writer
 
 from telesim_gui.core.recording.channels import CHANNELS, json_safe
+from telesim_gui.core.recording.durable import CheckpointFile
 from telesim_gui.core.recording.schemas import schema_bytes
 
 QUEUE_SIZE = 60_000
@@ -35,7 +40,7 @@ PROFILE = "telesim"
 _STOP = object()
 
 
-def _compression() -> CompressionType:
+def compression_type() -> CompressionType:
     """zstd, else lz4, else none: whichever the installed mcap can actually use."""
     if importlib.util.find_spec("zstandard") is not None:
         return CompressionType.ZSTD
@@ -64,12 +69,15 @@ class SessionRecorder:
     def __init__(self, path: Path | str | BinaryIO, metadata: dict[str, str] | None = None, *,
                  queue_size: int = QUEUE_SIZE, clock_ns=time.time_ns) -> None:
         self.path = path if isinstance(path, Path | str) else getattr(path, "name", "<stream>")
-        stream: BinaryIO = open(path, "wb") if isinstance(path, Path | str) else path  # noqa: SIM115
-        # MCAP is append-only, but the writer asks tell() for its summary's offsets; a pipe (a
-        # recording streamed to another program) cannot seek, so its bytes are counted instead.
-        self._stream = stream if _seekable(stream) else _CountingStream(stream)
+        if isinstance(path, Path | str) and _a_file(path):
+            self._stream = CheckpointFile(path)  # raises OSError (RecordingBusy: being recorded)
+        else:
+            # MCAP is append-only, but the writer asks tell() for its summary's offsets; a pipe (a
+            # recording streamed to another program) cannot seek, so its bytes are counted instead.
+            stream = open(path, "wb") if isinstance(path, Path | str) else path  # noqa: SIM115
+            self._stream = stream if _seekable(stream) else _CountingStream(stream)
         self.start_ns = clock_ns()
-        self._writer = Writer(self._stream, chunk_size=CHUNK_BYTES, compression=_compression())
+        self._writer = Writer(self._stream, chunk_size=CHUNK_BYTES, compression=compression_type())
         self._writer.start(profile=PROFILE, library="telesim-gui")
         self._channel_ids: dict[str, int] = {}
         for topic, channel in CHANNELS.items():
@@ -79,6 +87,11 @@ class SessionRecorder:
         # Outside any chunk, so even a file cut in its first chunk says when it began.
         self._writer.add_metadata("recording", {"start_ns": str(self.start_ns), **(metadata or {})})
         self._writer.flush()
+        try:
+            self._checkpoint()  # a kill from here on leaves a readable (if empty) recording
+        except OSError:
+            self._stream.close()
+            raise
         self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
         self._lock = threading.Lock()  # the producers' counters: record() may come from several threads
         self._received = dict.fromkeys(CHANNELS, 0)
@@ -164,8 +177,11 @@ class SessionRecorder:
                 stopping = self._write(batch)
                 if time.monotonic() - last_flush >= FLUSH_S:
                     self._writer.flush()  # closes the chunk in progress: what a crash keeps
+                    self._checkpoint()
                     last_flush = time.monotonic()
             self._writer.finish()
+            if isinstance(self._stream, CheckpointFile):
+                self._stream.finish()
         except Exception as exc:  # a full disk, a vanished drive: say so, count the rest as dropped
             with self._lock:
                 self.error = f"{type(exc).__name__}: {exc}"
@@ -175,6 +191,10 @@ class SessionRecorder:
                 self._stream.close()
             except OSError as exc:
                 self.error = self.error or f"{type(exc).__name__}: {exc}"
+
+    def _checkpoint(self) -> None:
+        if isinstance(self._stream, CheckpointFile):
+            self._stream.checkpoint()  # on disk and fsynced, ending in a Footer
 
     def _write(self, batch: list) -> bool:
         """Write one batch; True if it held the stop marker. If writing fails, what of the batch
@@ -216,6 +236,12 @@ class SessionRecorder:
                 return
             if item is not _STOP:
                 self._dropped[item[0]] += 1
+
+
+def _a_file(path: Path | str) -> bool:
+    """A regular file, or one yet to be made: checkpoints rewrite its end. A FIFO or a device
+    (a recording streamed to another program) is written straight through instead."""
+    return not os.path.exists(path) or os.path.isfile(path)
 
 
 def _seekable(stream) -> bool:

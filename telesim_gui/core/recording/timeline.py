@@ -8,8 +8,10 @@ session really had.
 
 Memory stays bounded by the file: a 10-minute 500 Hz session is ~300k commands, a few MB of
 float64 per joint; the arrays grow by doubling while reading (no Python list of floats, which
-would cost ~5x as much). A file a crash cut short is read up to its last whole chunk and says
-so in `warning`; a file without a single command is a ValueError naming the file.
+would cost ~5x as much). A file whose process was killed (no summary) is first repaired in
+place (repair.py), so that other tools can seek in it too; a file a crash cut short is read up to
+its last whole chunk; either says so in `warning`. A file without a single command is a
+ValueError naming the file.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from telesim_gui.core.recording.channels import (
     TIMING,
 )
 from telesim_gui.core.recording.reader import Recorded, Recording, RecordingUnreadable
+from telesim_gui.core.recording.repair import mend_for_replay
 
 NO_CUBES: dict = {}  # one object: the window tells a change of cubes by identity
 TOPICS = {COMMAND, CUBES, GRIPPER_STATE, LOG, ROBOT_STATE, STUDY_EVENT, TARGET, TIMING}
@@ -223,6 +226,7 @@ class ReplayTimeline:
         """Read the recording once. Raises RecordingUnreadable (a ValueError) for a file that is
         not a recording and ValueError for one that holds no command."""
         self = cls(Path(path))
+        mended = mend_for_replay(self.path)  # a killed session's file gets its summary first
         recording = Recording(self.path, TOPICS)
         collected, damage = _Collected(self), []
         for r in _whole(recording, damage):
@@ -235,6 +239,8 @@ class ReplayTimeline:
         if damage:
             self.warning = (f"{self.path}: a damaged message after {self.end:.1f} s ({damage[0]}); "
                             f"replaying the {self.duration:.1f} s before it")
+        elif mended:
+            self.warning = mended
         elif not recording.complete:
             self.warning = (f"{self.path}: the recording ends early (cut short by a crash?); "
                             f"replaying the {self.duration:.1f} s that could be read")

@@ -1,15 +1,20 @@
 """From a study journal to the study files: per study in OUT/, per session in OUT/sessions/ID/.
 
 Used by `telesim-gui export`, the window's Export button and the autopilot. The journal stays the
-record; these files are views of it, written anew (atomically) each time.
+record; these files are views of it, written anew (atomically) each time. A disk that refuses
+them (full, read-only, not there) is a StudyDiskFault naming OUT: the journal is untouched and
+the export can be written again once there is room, or elsewhere.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from telesim_gui.core.study import journal_faults as faults
 from telesim_gui.core.study.exports import export_study
 from telesim_gui.core.study.journal import StudyJournal
+
+KEPT = "the journal is untouched, and the export can be written again"
 
 
 def export_from_journal(journal: StudyJournal, out_dir: Path, source: str = "manual",
@@ -19,12 +24,20 @@ def export_from_journal(journal: StudyJournal, out_dir: Path, source: str = "man
     events = journal.events()
     runs = journal.phase_runs()
     answers = journal.answers()
-    written = export_study(out_dir, events, runs, answers, source)
     sessions = {s.session_id: s for s in journal.sessions()}
-    for session_id in session_ids or list(sessions):
-        participant = sessions[session_id].participant_id
-        written += export_study(out_dir / "sessions" / session_id,
-                                [e for e in events if e.session_id == session_id],
-                                [r for r in runs if r.session_id == session_id],
-                                [a for a in answers if a.participant_id == participant], source)
+    try:
+        written = export_study(out_dir, events, runs, answers, source)
+        for session_id in session_ids or list(sessions):
+            participant = sessions[session_id].participant_id
+            written += export_study(out_dir / "sessions" / session_id,
+                                    [e for e in events if e.session_id == session_id],
+                                    [r for r in runs if r.session_id == session_id],
+                                    [a for a in answers if a.participant_id == participant], source)
+    except OSError as exc:
+        raise export_fault(exc, out_dir) from None
     return written
+
+
+def export_fault(exc: OSError, out_dir: Path) -> faults.StudyDiskFault:
+    """An export's OSError as one line naming the folder written to and what to do."""
+    return faults.from_os_error(exc, Path(out_dir), KEPT, faults.ANOTHER_EXPORT)

@@ -9,6 +9,7 @@ one step, so a crash mid-write leaves the previous file, never half of one.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import math
@@ -52,8 +53,11 @@ class StudyFileError(ValueError):
 def atomic_writer(path: Path, binary: bool = False) -> Iterator[IO[Any]]:
     """A file handle whose content replaces `path` only once the block completes."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path) from None
     try:
         with (os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding="utf-8", newline="")) as fh:
             yield fh
@@ -62,9 +66,18 @@ def atomic_writer(path: Path, binary: bool = False) -> Iterator[IO[Any]]:
         # mkstemp makes the file private (0600); a study export is meant to be shared.
         os.chmod(tmp, path.stat().st_mode & 0o777 if path.exists() else 0o644)
         os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError):
+            raise _naming(exc, path) from None
         raise
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """The error as the OS gave it, naming the file being written: a full disk fails in write()
+    or fsync(), whose OSError names no file (and was said as "None: cannot be written")."""
+    return exc if exc.filename == str(path) else OSError(exc.errno, exc.strerror, str(path))
 
 
 def fmt_number(x: float | int | None, decimals: int = 6) -> str:

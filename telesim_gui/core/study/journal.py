@@ -16,16 +16,26 @@ import math
 from datetime import datetime
 from pathlib import Path
 
+from telesim_gui.core.study import journal_faults as faults
+from telesim_gui.core.study import journal_open
 from telesim_gui.core.study import journal_rows as rows
+from telesim_gui.core.study.journal_faults import StudyDiskFault
 from telesim_gui.core.study.journal_people import PeopleJournal
 from telesim_gui.core.study.journal_rows import PhaseRunRecord, SessionRecord, now_iso
-from telesim_gui.core.study.journal_schema import JournalUnreadable, connect
+from telesim_gui.core.study.journal_schema import JournalUnreadable
 from telesim_gui.core.study.records import EVENT_KINDS, PHASES, Answer, PhaseRun, StudyEvent
 
-__all__ = ["FILENAME", "JournalUnreadable", "PhaseRunRecord", "SessionRecord", "StudyJournal"]
+__all__ = ["FILENAME", "JournalUnreadable", "PhaseRunRecord", "SessionRecord", "StudyDiskFault", "StudyJournal",
+           "journal_path"]
 
 FILENAME = "journal.sqlite"
 UNDOABLE_EXCLUDED = ("phase_start", "phase_end")
+
+
+def journal_path(folder: Path | str) -> Path:
+    """A study folder's journal file (or the `.sqlite` file itself if given one)."""
+    folder = Path(folder)
+    return folder if folder.suffix == ".sqlite" else folder / FILENAME
 
 
 class StudyJournal(PeopleJournal):
@@ -34,11 +44,25 @@ class StudyJournal(PeopleJournal):
     @classmethod
     def open(cls, folder: Path | str) -> StudyJournal:
         """The journal of a study folder (created with the folder if new), or a `.sqlite` file.
-        JournalUnreadable (a ValueError) if the file exists but is not a usable journal."""
-        folder = Path(folder)
-        path = folder if folder.suffix == ".sqlite" else folder / FILENAME
-        path.parent.mkdir(parents=True, exist_ok=True)
-        return cls(connect(path), path)
+        JournalUnreadable (a ValueError) if the file exists but is not a usable journal;
+        StudyDiskFault, one of those, if the disk refuses (full, read-only, not there)."""
+        path = journal_path(folder)
+        return cls(journal_open.for_writing(path), path)
+
+    @classmethod
+    def open_to_read(cls, folder: Path | str) -> StudyJournal:
+        """An existing journal, to read and export: as open() where its folder can be written,
+        else read-only (a study on read-only media or a full disk still exports)."""
+        path = journal_path(folder)
+        if not path.is_file():
+            raise JournalUnreadable(path, "is not there: no study journal in this folder")
+        try:
+            return cls.open(path)
+        except StudyDiskFault as exc:
+            if exc.kind not in (faults.READ_ONLY, faults.FULL):
+                raise
+        conn, on_close = journal_open.for_reading(path)
+        return cls(conn, path, read_only=True, on_close=on_close)
 
     # --- sessions -----------------------------------------------------------------------------
 

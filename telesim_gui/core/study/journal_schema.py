@@ -90,7 +90,8 @@ CREATE TABLE answers (
 
 
 class JournalUnreadable(ValueError):
-    """The file is not a journal this build can use. `str()` is one line naming the file."""
+    """The file is not a journal this build can use. `str()` is one line naming the file.
+    (Its subclass StudyDiskFault, journal_faults.py, is a study folder whose disk failed.)"""
 
     def __init__(self, path: Path, reason: str):
         self.path = Path(path)
@@ -107,39 +108,64 @@ def _refuse_non_sqlite(path: Path) -> None:
             raise JournalUnreadable(path, "is not a study journal (not an SQLite database)")
 
 
-def connect(path: Path) -> sqlite3.Connection:
+def connect(path: Path, *, read_only: bool = False, uri: str | None = None,
+            shown_as: Path | None = None) -> sqlite3.Connection:
     """An open, checked connection, creating the journal if the file is new.
 
     WAL with synchronous=FULL: a commit is on disk when it returns, and a crash (even SIGKILL
     or power loss) loses nothing committed. Autocommit mode: the journal opens its own
     transactions, so nothing waits uncommitted behind a Python-level implicit BEGIN.
+
+    `read_only`: an existing journal, opened as `uri` if given (immutable=1 on read-only media),
+    that refuses writes (query_only); `shown_as`: the path to name in messages (a copy is opened).
+    An OperationalError (the disk's: full, read-only, gone) is raised as it is, for the caller
+    to say which folder failed (journal_open.py); a file that is not a journal is JournalUnreadable.
     """
     path = Path(path)
+    name = shown_as or path
     _refuse_non_sqlite(path)
-    conn = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+    conn = sqlite3.connect(uri or path, uri=uri is not None, isolation_level=None, check_same_thread=False)
     try:
-        app_id = conn.execute("PRAGMA application_id").fetchone()[0]
-        version = conn.execute("PRAGMA user_version").fetchone()[0]
-        tables = conn.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
-        if tables and app_id != APPLICATION_ID:
-            raise JournalUnreadable(path, "is an SQLite database but not a study journal")
-        if version > SCHEMA_VERSION:
-            raise JournalUnreadable(path, f"was written by a newer TELESIM-GUI (journal schema {version}; "
-                                          f"this one reads up to {SCHEMA_VERSION})")
-        check = conn.execute("PRAGMA quick_check").fetchone()[0]
-        if check != "ok":
-            raise JournalUnreadable(path, f"is damaged ({check})")
-        conn.execute("PRAGMA journal_mode=WAL")
-        conn.execute("PRAGMA synchronous=FULL")
-        conn.execute("PRAGMA foreign_keys=ON")
-        if not tables:
-            # One script, one transaction: a crash mid-creation leaves an empty file, not half a schema.
-            conn.executescript(f"BEGIN IMMEDIATE;{SCHEMA}PRAGMA application_id={APPLICATION_ID};"
-                               f"PRAGMA user_version={SCHEMA_VERSION};COMMIT;")
+        tables = _checked(conn, name)
+        if read_only:
+            if not tables:
+                raise JournalUnreadable(name, "is empty, not a study journal yet")
+            conn.execute("PRAGMA query_only=1")
+        else:
+            _prepare(conn, tables)
+    except sqlite3.OperationalError:
+        conn.close()
+        raise
     except sqlite3.DatabaseError as exc:
         conn.close()
-        raise JournalUnreadable(path, f"is not a readable study journal ({exc})") from None
+        raise JournalUnreadable(name, f"is not a readable study journal ({exc})") from None
     except JournalUnreadable:
         conn.close()
         raise
     return conn
+
+
+def _checked(conn: sqlite3.Connection, name: Path) -> int:
+    """How many schema objects the file has (0: new); JournalUnreadable if it is not a journal."""
+    app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+    version = conn.execute("PRAGMA user_version").fetchone()[0]
+    tables = conn.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+    if tables and app_id != APPLICATION_ID:
+        raise JournalUnreadable(name, "is an SQLite database but not a study journal")
+    if version > SCHEMA_VERSION:
+        raise JournalUnreadable(name, f"was written by a newer TELESIM-GUI (journal schema {version}; "
+                                      f"this one reads up to {SCHEMA_VERSION})")
+    check = conn.execute("PRAGMA quick_check").fetchone()[0]
+    if check != "ok":
+        raise JournalUnreadable(name, f"is damaged ({check})")
+    return tables
+
+
+def _prepare(conn: sqlite3.Connection, tables: int) -> None:
+    conn.execute("PRAGMA journal_mode=WAL")
+    conn.execute("PRAGMA synchronous=FULL")
+    conn.execute("PRAGMA foreign_keys=ON")
+    if not tables:
+        # One script, one transaction: a crash mid-creation leaves an empty file, not half a schema.
+        conn.executescript(f"BEGIN IMMEDIATE;{SCHEMA}PRAGMA application_id={APPLICATION_ID};"
+                           f"PRAGMA user_version={SCHEMA_VERSION};COMMIT;")

@@ -14,10 +14,11 @@ from typing import Literal
 from pydantic import ValidationError
 
 from telesim_gui.core import paths
-from telesim_gui.core.config.loader import problems_from_validation
+from telesim_gui.core.config.loader import problems_from_validation, readable_part
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
 from telesim_gui.core.config.registry import list_profiles, looks_like_path
 from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
+from telesim_gui.core.config.yaml_limits import PROTOCOL_LIMITS
 from telesim_gui.core.study.protocol import Protocol
 
 DEFAULT_PROTOCOL = "telesim-paper"
@@ -101,7 +102,7 @@ def parse_protocol(path: Path | str) -> Protocol:
     if not path.is_file():
         raise ProtocolInvalid([Problem(file, "", "file not found")])
     try:
-        raw = read_yaml(path)
+        raw = read_yaml(path, PROTOCOL_LIMITS)
     except YamlSyntaxError as exc:
         raise ProtocolInvalid([Problem(file, f"line {exc.line}" if exc.line else "", str(exc))]) from None
     except OSError as exc:
@@ -111,13 +112,20 @@ def parse_protocol(path: Path | str) -> Protocol:
     try:
         return Protocol.model_validate(raw)
     except ValidationError as exc:
-        raise ProtocolInvalid(_problems(exc, raw, file)) from None
+        raise ProtocolInvalid(_problems(exc, raw, file), readable_part(raw, exc, root=Protocol)) from None
 
 
 def load_protocol(ref: str | Path = DEFAULT_PROTOCOL, *, check_robots: bool = True) -> Protocol:
     """A validated protocol by name or file; ProtocolInvalid with every problem found otherwise."""
     path = resolve_protocol(ref)
-    protocol = parse_protocol(path)
+    try:
+        protocol = parse_protocol(path)
+    except ProtocolInvalid as exc:
+        if not check_robots or exc.readable is None:
+            raise
+        # The robots of what did validate, so a wrong profile name comes out in the same pass.
+        below = _robot_problems(exc.readable, path.resolve().parent, display_path(path))
+        raise ProtocolInvalid(exc.problems + below, exc.readable) from None
     if check_robots:
         problems = _robot_problems(protocol, path.resolve().parent, display_path(path))
         if problems:

@@ -18,13 +18,15 @@ what comes back and how).
 
 from __future__ import annotations
 
+import copy
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from enum import StrEnum
 
 from telesim_gui.core.events import Emitter
 from telesim_gui.core.study.countdown import PhaseClock
-from telesim_gui.core.study.journal import StudyJournal
+from telesim_gui.core.study.journal import StudyDiskFault, StudyJournal
 from telesim_gui.core.study.journal_rows import now_iso
 from telesim_gui.core.study.protocol import Condition, Protocol
 from telesim_gui.core.study.questionnaires import Questionnaire, parse_answers
@@ -103,7 +105,7 @@ class StudySession:
         self._run_id, self._events = found.run_id, list(found.events)
         self._countdown = PhaseClock(self._clock, length, elapsed)  # paused
         self._checkpointed_s, self.interrupted = elapsed, True
-        with self.journal.transaction():
+        with self._atomically():
             self.journal.mark_interrupted(found.run_id)
             if elapsed >= length:
                 self.step = Step.PAUSED
@@ -187,7 +189,7 @@ class StudySession:
         """Start the phase that is ready."""
         self._require(Step.READY, "start a phase")
         condition = self.conditions[self.condition_index]
-        with self.journal.transaction():
+        with self._atomically():
             self._run_id = self.journal.start_phase(self.session_id, self.condition_index, condition.name,
                                                     condition.robot, condition.controller, self.phase,
                                                     wall_time=self._wall_clock())
@@ -201,8 +203,8 @@ class StudySession:
     def pause(self) -> None:
         self._require(Step.RUNNING, "pause")
         assert self._countdown is not None
-        self._countdown.pause()
-        with self.journal.transaction():
+        with self._atomically():
+            self._countdown.pause()
             self._checkpoint()
             self._set_step(Step.PAUSED)
         self.changed.emit(self)
@@ -211,8 +213,8 @@ class StudySession:
         """Go on after a pause (also after a crash: a recovered phase waits paused)."""
         self._require(Step.PAUSED, "resume")
         assert self._countdown is not None
-        self._countdown.resume()
-        with self.journal.transaction():
+        with self._atomically():
+            self._countdown.resume()
             self._checkpoint()
             self._set_step(Step.RUNNING)
         self.changed.emit(self)
@@ -226,7 +228,7 @@ class StudySession:
     def skip(self) -> None:
         """Leave out the phase that is ready (nothing is recorded for it)."""
         self._require(Step.READY, "skip a phase")
-        with self.journal.transaction():
+        with self._atomically():
             self._after_phase()
         self.changed.emit(self)
         self._maybe_auto_start()
@@ -238,7 +240,8 @@ class StudySession:
         if self._countdown.expired:
             self._end_phase(self.phase_length_s, "")
         elif self._countdown.elapsed_s - self._checkpointed_s >= self.checkpoint_s:
-            self._checkpoint()
+            with self._atomically():
+                self._checkpoint()
 
     def log(self, kind: str, cube: str = "", note: str = "", source: str = "manual") -> StudyEvent:
         """Record a pick, place, drop, collapse, tower, reset or note in the running phase."""
@@ -277,7 +280,7 @@ class StudySession:
         self._require(Step.QUESTIONNAIRE, "record the questionnaire")
         parsed = parse_answers(self.questionnaires, answers)
         condition, pid, when = self.conditions[self.condition_index], self.participant.participant_id, self._wall_clock()
-        with self.journal.transaction():
+        with self._atomically():
             for item, value in parsed.items():
                 if item == "seq":
                     self.journal.set_seq(self.session_id, condition.name, int(value), wall_time=when)
@@ -292,7 +295,7 @@ class StudySession:
         """End the session for good, wherever it is; a running phase ends with `reason`."""
         if self.step == Step.DONE:
             return
-        with self.journal.transaction():
+        with self._atomically():
             if self.phase_running:
                 self._write_phase_end(self.elapsed_s, reason)
             self.journal.close_session(self.session_id, reason, wall_time=self._wall_clock())
@@ -300,6 +303,21 @@ class StudySession:
         self.changed.emit(self)
 
     # --- transitions --------------------------------------------------------------------------
+
+    @contextmanager
+    def _atomically(self) -> Iterator[None]:
+        """One journal transaction, and the session's own state with it: if the disk refuses the
+        commit (StudyDiskFault), the session is put back as it was, so what it shows is what the
+        journal holds, and the same action can be taken again once the disk is back."""
+        saved = (self.step, self.phase, self.condition_index, self.interrupted, copy.copy(self._countdown),
+                 self._run_id, self._checkpointed_s, list(self._events))
+        try:
+            with self.journal.transaction():
+                yield
+        except StudyDiskFault:
+            (self.step, self.phase, self.condition_index, self.interrupted, self._countdown,
+             self._run_id, self._checkpointed_s, self._events) = saved
+            raise
 
     def _require(self, step: Step, action: str) -> None:
         if self.step != step:
@@ -331,7 +349,7 @@ class StudySession:
         return next(r.run for r in self.journal.phase_run_records(self.session_id) if r.run_id == self._run_id)
 
     def _end_phase(self, t_s: float, note: str) -> None:
-        with self.journal.transaction():
+        with self._atomically():
             run = self._write_phase_end(t_s, note)
             self._after_phase()
         self._countdown, self._run_id = None, None

@@ -52,6 +52,7 @@ def run(options: AutopilotOptions, should_stop: Callable[[], bool] = lambda: Fal
     from telesim_gui.core.rig.build import open_recorder
     from telesim_gui.core.rig.plan import RigError
     from telesim_gui.core.study.journal import JournalUnreadable, StudyJournal
+    from telesim_gui.core.study.journal_faults import from_os_error
     from telesim_gui.core.study.protocol import Condition, Protocol
 
     if not options.minutes > 0 or (options.speed is not None and not options.speed > 0):
@@ -70,8 +71,8 @@ def run(options: AutopilotOptions, should_stop: Callable[[], bool] = lambda: Fal
     except JournalUnreadable as exc:
         print(exc, file=sys.stderr)
         return EXIT_BAD_INPUT
-    except OSError as exc:
-        print(f"{options.out}: cannot be written ({exc.strerror})", file=sys.stderr)
+    except OSError as exc:  # making the folder: its disk refused (read-only, not there)
+        print(from_os_error(exc, options.out), file=sys.stderr)
         return EXIT_BAD_INPUT
     try:
         protocol = Protocol(name="autopilot", order="fixed", training_s=0.0, task_s=options.minutes * 60.0,
@@ -92,7 +93,11 @@ def run(options: AutopilotOptions, should_stop: Callable[[], bool] = lambda: Fal
                 print(exc.message, file=sys.stderr)
                 return EXIT_BAD_INPUT
         with journal:
-            code = _simulate(options, loaded, journal, protocol, participant, recorder, should_stop)
+            try:
+                code = _simulate(options, loaded, journal, protocol, participant, recorder, should_stop)
+            except JournalUnreadable as exc:  # the study folder's disk failed mid-run (a StudyDiskFault)
+                print(exc, file=sys.stderr)
+                code = EXIT_BAD_INPUT
     if recorder:
         print(recorder.summary())
         if recorder.error:
@@ -103,10 +108,10 @@ def run(options: AutopilotOptions, should_stop: Callable[[], bool] = lambda: Fal
 
 def _simulate(options, loaded, journal, protocol, participant, recorder=None, should_stop=lambda: False) -> int:
     from telesim_gui.core.recording.taps import TaskTap, record_study_event
-    from telesim_gui.core.study.export_journal import export_from_journal
+    from telesim_gui.core.study.export_journal import export_fault, export_from_journal
     from telesim_gui.core.study.exports import write_csv
     from telesim_gui.core.study.session import SessionStateError, StudySession
-    from telesim_gui.core.task.headless import compare, run_headless
+    from telesim_gui.core.task.headless import run_headless
 
     now = [0.0]
     try:
@@ -144,15 +149,25 @@ def _simulate(options, loaded, journal, protocol, participant, recorder=None, sh
     session.close("autopilot run stopped" if stopped else "autopilot run complete")
     written = export_from_journal(journal, options.out, source="auto", session_ids=[session.session_id])
     truth = options.out / "sessions" / session.session_id / "ground_truth.csv"
-    write_csv(truth, ("t_s", "event", "cube"), [(f"{i.t:.3f}", i.kind, i.cube) for i in run.intended])
-    problems = compare(run)
-    counts = {k: sum(1 for e in run.detected if e.kind == k) for k in ("pick", "place", "drop", "collapse", "tower")}
+    try:
+        write_csv(truth, ("t_s", "event", "cube"), [(f"{i.t:.3f}", i.kind, i.cube) for i in run.intended])
+    except OSError as exc:
+        raise export_fault(exc, truth.parent) from None
     for path in [*written, truth]:
         print(f"wrote {path}")
+    return _report(loaded, run, late[0])
+
+
+def _report(loaded, run, late: int) -> int:
+    """The summary line; the events that differ from the script, if any (status 1)."""
+    from telesim_gui.core.task.headless import compare
+
+    problems = compare(run)
+    counts = {k: sum(1 for e in run.detected if e.kind == k) for k in ("pick", "place", "drop", "collapse", "tower")}
     print(f"{loaded.label}: {run.simulated_s / 60:.1f} simulated min in {run.wall_s:.0f} s ({run.speedup:.1f}× real time); "
           f"towers {counts['tower']}, picks {counts['pick']}, places {counts['place']}, drops {counts['drop']}, "
           f"collapses {counts['collapse']}; moves given up {run.gave_up}, holds {run.holds}"
-          + (f"; {late[0]} event(s) after the phase ended" if late[0] else ""))
+          + (f"; {late} event(s) after the phase ended" if late else ""))
     if problems:
         print("detected events differ from the script:", file=sys.stderr)
         for line in problems:

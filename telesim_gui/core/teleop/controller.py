@@ -41,9 +41,11 @@ from telesim_gui.core.teleop.live_recording import RecordingStatus
 from telesim_gui.core.teleop.pending import Pending
 from telesim_gui.core.teleop.recording_link import RecordingLink
 from telesim_gui.core.teleop.status import (
+    SAFETY,
     LimitsResult,
     PipelineStatus,
     StatusFigures,
+    edited_part,
     pipeline_status,
 )
 from telesim_gui.core.teleop.telemetry import Telemetry
@@ -291,7 +293,9 @@ class TeleopController:
         if problems:
             message = "not applied: " + "; ".join(
                 f"{p.field}: {p.message}" if hasattr(p, "field") else str(p) for p in problems)
-            self.limits_applied.emit(LimitsResult(False, message, self.pipeline.profile))
+            running = self.pipeline.profile
+            part = edited_part(running.model_dump(mode="python"), profile.model_dump(mode="python"))
+            self.limits_applied.emit(LimitsResult(False, message, running, part))
             return
         self.runner.post(ApplyLimits(profile))
 
@@ -300,8 +304,9 @@ class TeleopController:
         if why is None:
             self.loaded = replace(self.loaded, profile=profile)
             self.gripper_output.apply_settings(profile.gripper)
+        # The pipeline refuses only joint limits a joint is outside of: the safety's to show.
         self.limits_applied.emit(LimitsResult(why is None, why or "limits applied to the running pipeline",
-                                              self.pipeline.profile))
+                                              self.pipeline.profile, SAFETY))
 
     def _release(self, cmd: JointCommand) -> None:
         self.latest.set(cmd)

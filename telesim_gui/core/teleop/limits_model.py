@@ -2,7 +2,8 @@
 
 Each edit builds a whole new profile and validates it with the profile schema (the same rules
 as a file on disk, field paths included); a valid one goes to the running pipeline at once, a
-bad one changes nothing and says why. Saving to disk is the limits dialog's job.
+bad one changes nothing and says why, and which part it was about (the safety or the gripper:
+each has a panel of its own). Saving to disk is the limits dialog's job.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from pydantic import ValidationError
 from telesim_gui.core.config.loader import problems_from_validation
 from telesim_gui.core.config.profile import RobotProfile
 from telesim_gui.core.events import Emitter
+from telesim_gui.core.teleop.status import LimitsResult, edited_part
 
 
 class LimitsModel:
@@ -22,7 +24,7 @@ class LimitsModel:
         self.profile = profile
         self._apply = apply
         self.changed: Emitter[RobotProfile] = Emitter()
-        self.rejected: Emitter[str] = Emitter()
+        self.rejected: Emitter[LimitsResult] = Emitter()  # never applied; .running is the profile kept
 
     def _edit(self, mutate: Callable[[dict], None]) -> bool:
         raw = self.profile.model_dump(mode="python")
@@ -31,18 +33,20 @@ class LimitsModel:
             candidate = RobotProfile.model_validate(raw)
         except ValidationError as exc:
             message = "; ".join(f"{p.field}: {p.message}" for p in problems_from_validation(exc, raw, "edit"))
-            self.rejected.emit(message)
+            part = edited_part(self.profile.model_dump(mode="python"), raw)
+            self.rejected.emit(LimitsResult(False, message, self.profile, part))
             return False
         self.profile = candidate
         self._apply(candidate)
         self.changed.emit(candidate)
         return True
 
-    def revert_to(self, profile: RobotProfile, why: str) -> None:
-        """The pipeline refused an edit (e.g. the arm is outside new limits): show what runs."""
-        self.profile = profile
-        self.changed.emit(profile)
-        self.rejected.emit(why)
+    def revert_to(self, refused: LimitsResult) -> None:
+        """The pipeline refused an edit (e.g. the arm is outside new limits): show what runs
+        (`refused.running`), and say why."""
+        self.profile = refused.running
+        self.changed.emit(refused.running)
+        self.rejected.emit(refused)
 
     def replace(self, profile: RobotProfile) -> None:
         """A whole validated profile (saved by the limits dialog): apply it as it is."""

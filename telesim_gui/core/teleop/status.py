@@ -36,11 +36,23 @@ class PipelineStatus:
     operator_enabled: bool = False  # the window's Engage gate, as the pipeline has it
 
 
+SAFETY, GRIPPER = "safety", "gripper"  # the parts of the live limits, each shown by a panel of its own
+
+
 @dataclass(frozen=True)
 class LimitsResult:
     applied: bool
     message: str
     running: object = None  # the RobotProfile the pipeline runs after judging (to revert to)
+    part: str = SAFETY  # what the edit judged was about: SAFETY (arm, planes, caps, box) or GRIPPER
+
+
+def edited_part(running: dict, edited: dict) -> str:
+    """What an edit of a profile (both as model_dump() dicts) was about: GRIPPER when only the
+    gripper's settings differ; else SAFETY, which also takes an edit of both (a saved dialog)."""
+    rest = {key for key in running.keys() | edited.keys() if key != GRIPPER}
+    only_gripper = all(running.get(key) == edited.get(key) for key in rest)
+    return GRIPPER if only_gripper and running.get(GRIPPER) != edited.get(GRIPPER) else SAFETY
 
 
 class StatusFigures:

@@ -22,21 +22,19 @@ from PySide6.QtWidgets import (
     QDialogButtonBox,
     QDoubleSpinBox,
     QFormLayout,
-    QGridLayout,
     QGroupBox,
     QHBoxLayout,
     QHeaderView,
     QLabel,
     QLineEdit,
     QListWidget,
-    QPushButton,
     QTableWidget,
     QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
-from telesim_gui.core.config.limits_draft import XYZ, LimitsDraft, Loc, field_problems
+from telesim_gui.core.config.limits_draft import LimitsDraft, Loc, field_problems
 from telesim_gui.core.config.limits_save import (
     LimitsSaveError,
     SavedProfile,
@@ -48,6 +46,12 @@ from telesim_gui.core.config.limits_save import (
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
 from telesim_gui.core.config.registry import LoadedProfile
 from telesim_gui.core.twin.profile_checks import deep_problems
+from telesim_gui.ui.panels.limits_groups import (
+    PLANE_COLUMNS,
+    planes_group,
+    set_up_plane_table,
+    workspace_group,
+)
 
 # Wide on purpose: a value out of range must reach the schema and get its message, not be clamped.
 NUMBER_RANGE = 1e4
@@ -57,8 +61,6 @@ MARKED_STYLE = """
 """
 JOINT_COLUMNS = (("lower", "Lower"), ("upper", "Upper"), ("velocity", "Velocity cap /s"),
                  ("acceleration", "Acceleration cap /s²"))
-PLANE_COLUMNS = ("On", "Name", "Point x", "Point y", "Point z", "Normal x", "Normal y", "Normal z",
-                 "Slow band (m)", "")
 
 
 def object_name(loc: Loc) -> str:
@@ -122,7 +124,12 @@ class LimitsDialog(QDialog):
         self.revalidate()
 
     def editor(self, loc: Loc) -> QWidget:
+        """The editor of one field; KeyError when the draft has no such field (a removed plane's)."""
         return self._editors[loc]
+
+    def marked(self) -> dict[Loc, str]:
+        """The fields marked as having a problem, each with its tooltip (the problem, in words)."""
+        return {loc: w.toolTip() for loc, w in self._editors.items() if w.property("problem")}
 
     # --- building ----------------------------------------------------------------------------
     def _source_label(self) -> QLabel:
@@ -177,32 +184,12 @@ class LimitsDialog(QDialog):
         return group
 
     def _workspace_group(self) -> QGroupBox:
-        group = QGroupBox("Workspace box the TCP stays in (m, robot base frame)")
-        grid = QGridLayout(group)
-        for col, axis in enumerate(XYZ, start=1):
-            grid.addWidget(QLabel(axis), 0, col, Qt.AlignmentFlag.AlignCenter)
-        for row, end in enumerate(("min", "max"), start=1):
-            grid.addWidget(QLabel(end), row, 0)
-            for k in range(3):
-                grid.addWidget(self._number(("safety", "workspace", end, k)), row, k + 1)
-        return group
+        return workspace_group(lambda end, k: self._number(("safety", "workspace", end, k)))
 
     def _plane_group(self) -> QGroupBox:
-        group = QGroupBox("Safety planes (the robot stays on the side the normal points to)")
         self.plane_table = QTableWidget(0, len(PLANE_COLUMNS))
-        self.plane_table.setObjectName("plane-table")
-        self.plane_table.setHorizontalHeaderLabels(list(PLANE_COLUMNS))
-        self.plane_table.horizontalHeader().setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
-        self.plane_table.horizontalHeader().setSectionResizeMode(0, QHeaderView.ResizeMode.ResizeToContents)
-        self.plane_table.horizontalHeader().setSectionResizeMode(len(PLANE_COLUMNS) - 1,
-                                                                 QHeaderView.ResizeMode.ResizeToContents)
-        self.plane_table.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
-        add = QPushButton("Add plane")
-        add.setObjectName("add-plane")
-        add.clicked.connect(self.add_plane)
-        box = QVBoxLayout(group)
-        box.addWidget(self.plane_table)
-        box.addWidget(add, 0, Qt.AlignmentFlag.AlignLeft)
+        set_up_plane_table(self.plane_table)
+        group = planes_group(self.plane_table, self.add_plane)
         self._fill_planes()
         return group
 

@@ -15,7 +15,6 @@ never needs asking, since it stops the device from driving.
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import (
     QComboBox,
     QGridLayout,
@@ -36,6 +35,7 @@ from telesim_gui.ui.confirm import confirm_if_live
 from telesim_gui.ui.panels.device_row import DeviceRow
 from telesim_gui.ui.panels.param_form import ParamForm
 from telesim_gui.ui.panels.status_text import describe_status
+from telesim_gui.ui.panels.widgets import refusal_label, stack_top_down, start_polling
 from telesim_gui.ui.pipeline_calls import estop_latched, gone, submit
 
 POLL_MS = 500  # 2 Hz: connection states change on human time scales
@@ -92,21 +92,9 @@ class ConnectionPanel(QWidget):
         self.setObjectName("connection-panel")
         self.controller = controller
         self.waiting: set[str] = set()  # "source", "output", "gripper": a request not yet answered
-        layout = QVBoxLayout(self)
-        layout.addWidget(self._source_group())
-        layout.addWidget(self._output_group())
-        self.message = QLabel()
-        self.message.setObjectName("connection-message")
-        self.message.setWordWrap(True)
-        self.message.setStyleSheet("color: #b00020;")
-        self.message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
-        layout.addWidget(self.message)
-        layout.addStretch(1)
-        self.timer = QTimer(self)
-        self.timer.setInterval(POLL_MS)
-        self.timer.timeout.connect(self.poll)
-        self.timer.start()
-        self.poll()
+        self.message = refusal_label("connection-message")
+        stack_top_down(self, self._source_group(), self._output_group(), self.message)
+        self.timer = start_polling(self, POLL_MS, self.poll)
 
     def stop(self) -> None:
         """Stop polling (the docks call it before deleting the panel; the model may be gone)."""
@@ -169,22 +157,10 @@ class ConnectionPanel(QWidget):
         box.addLayout(grid)
         return group
 
-    # --- the fields tests and the study dock fill in -------------------------------------------
-    @property
-    def host(self):
-        return self.sources.forms[UDP].fields["host"]
-
-    @property
-    def port(self):
-        return self.sources.forms[UDP].fields["port"]
-
-    @property
-    def device_id(self):
-        return self.sources.forms[UDP].fields["device_id"]
-
-    @property
-    def script(self):
-        return self.sources.forms[SCRIPT].fields["name"]
+    def source_field(self, driver: str, name: str) -> QWidget:
+        """The editor of one parameter of a pose source's form (`driver`: UDP, SCRIPT, …), as
+        the experimenter fills it in (tests do the same)."""
+        return self.sources.forms[driver].fields[name]
 
     # --- acting ------------------------------------------------------------------------------
     def connect_source(self) -> bool:

@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QVBoxLayout, QWidget
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QFormLayout, QGroupBox, QLabel, QWidget
 
 from telesim_gui.core.config.gripper import Gripper
 from telesim_gui.core.devices.gripper_output import GripperOutput
 from telesim_gui.core.teleop.limits_model import LimitsModel
+from telesim_gui.core.teleop.status import GRIPPER, LimitsResult
 from telesim_gui.ui.panels.bridge import GuiBridge
-from telesim_gui.ui.panels.widgets import NumberBox, show_value
+from telesim_gui.ui.panels.widgets import (
+    NumberBox,
+    refusal_label,
+    show_value,
+    stack_top_down,
+    start_polling,
+)
 
 POLL_MS = 200  # 5 Hz: a finger closing takes ~0.5 s, so a few readings show it moving
 
@@ -25,23 +32,12 @@ class GripperPanel(QWidget):
         self.setObjectName("gripper-panel")
         self.limits = limits
         self.gripper_output = gripper_output
-        layout = QVBoxLayout(self)
-        layout.addWidget(self._limits_group())
-        layout.addWidget(self._live_group())
-        self.rejection = QLabel()
-        self.rejection.setObjectName("gripper-rejection")
-        self.rejection.setWordWrap(True)
-        self.rejection.setStyleSheet("color: #b00020;")
-        layout.addWidget(self.rejection)
-        layout.addStretch(1)
+        self.rejection = refusal_label("gripper-rejection")
+        stack_top_down(self, self._limits_group(), self._live_group(), self.rejection)
         GuiBridge(limits.changed, self._on_changed, self)
         GuiBridge(limits.rejected, self._on_rejected, self)
-        self.timer = QTimer(self)
-        self.timer.setInterval(POLL_MS)
-        self.timer.timeout.connect(self.poll)
-        self.timer.start()
         self.refresh()
-        self.poll()
+        self.timer = start_polling(self, POLL_MS, self.poll)
 
     def stop(self) -> None:
         """Stop polling (the docks call it before deleting the panel; the model may be gone)."""
@@ -113,8 +109,8 @@ class GripperPanel(QWidget):
         self.rejection.clear()
         self.refresh()
 
-    def _on_rejected(self, message: str) -> None:
+    def _on_rejected(self, refused: LimitsResult) -> None:
         # Safety edits are refused through the same model; show only what concerns this panel.
-        if message.startswith("gripper"):
-            self.rejection.setText(f"Not applied — {message}")
+        if refused.part == GRIPPER:
+            self.rejection.setText(f"Not applied — {refused.message}")
         self.refresh()

@@ -7,6 +7,8 @@ every panel would display limits that are not in force.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from PySide6.QtCore import QObject
 
 from telesim_gui.core.teleop.protocol import Teleop
@@ -24,6 +26,6 @@ def follow_pipeline_verdicts(controller: Teleop, owner: QObject) -> GuiBridge:
         if not result.applied:
             # The profile the pipeline runs, as it judged: later edits may already be queued.
             why = result.message.removeprefix(REFUSAL_PREFIX)
-            controller.limits.revert_to(result.running or controller.loaded.profile, why)
+            controller.limits.revert_to(replace(result, message=why, running=result.running or controller.loaded.profile))
 
     return GuiBridge(controller.limits_applied, judge, owner)

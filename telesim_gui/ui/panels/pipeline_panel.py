@@ -9,10 +9,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from PySide6.QtCore import Qt, QTimer
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QFormLayout, QLabel, QWidget
 
 from telesim_gui.core.teleop.controller import PipelineStatus
+from telesim_gui.ui.panels.widgets import start_polling
 
 POLL_MS = 250  # 4 Hz: slow enough to read a number, fast enough to see a hold come and go
 ROWS = (("running", "Pipeline"), ("rate", "Rate"), ("cycle", "Cycle time p99"),
@@ -66,11 +67,7 @@ class PipelinePanel(QWidget):
             label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
             self.values[key] = label
             form.addRow(title, label)
-        self.timer = QTimer(self)
-        self.timer.setInterval(POLL_MS)
-        self.timer.timeout.connect(self.poll)
-        self.timer.start()
-        self.poll()
+        self.timer = start_polling(self, POLL_MS, self.poll)
 
     def stop(self) -> None:
         """Stop polling (the docks call it before deleting the panel; the model may be gone)."""

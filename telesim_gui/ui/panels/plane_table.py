@@ -5,9 +5,7 @@ from __future__ import annotations
 import math
 
 from PySide6.QtWidgets import (
-    QAbstractItemView,
     QCheckBox,
-    QHeaderView,
     QLineEdit,
     QTableWidget,
     QToolButton,
@@ -16,10 +14,9 @@ from PySide6.QtWidgets import (
 
 from telesim_gui.core.config.safety import SafetyPlane
 from telesim_gui.core.teleop.limits_model import LimitsModel
+from telesim_gui.ui.panels.limits_groups import PLANE_COLUMNS, set_up_plane_table
 from telesim_gui.ui.panels.widgets import NumberBox, show_checked, show_text, show_value
 
-COLUMNS = ("On", "Name", "Point x", "Point y", "Point z", "Normal x", "Normal y", "Normal z",
-           "Slow band (m)", "")
 ENABLED, NAME, POINT, NORMAL, SLOW_BAND, REMOVE = 0, 1, 2, 5, 8, 9
 
 
@@ -35,15 +32,9 @@ def unit(vector) -> tuple[float, float, float]:
 
 class PlaneTable(QTableWidget):
     def __init__(self, limits: LimitsModel, parent: QWidget | None = None):
-        super().__init__(0, len(COLUMNS), parent)
-        self.setObjectName("plane-table")
+        super().__init__(0, len(PLANE_COLUMNS), parent)
         self.limits = limits
-        self.setHorizontalHeaderLabels(list(COLUMNS))
-        header = self.horizontalHeader()
-        header.setSectionResizeMode(QHeaderView.ResizeMode.Stretch)
-        for col in (ENABLED, REMOVE):
-            header.setSectionResizeMode(col, QHeaderView.ResizeMode.ResizeToContents)
-        self.setSelectionMode(QAbstractItemView.SelectionMode.NoSelection)
+        set_up_plane_table(self)
         self.refresh()
 
     def cell(self, row: int, col: int, k: int = 0) -> QWidget:

@@ -11,11 +11,8 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QFormLayout,
-    QGridLayout,
     QGroupBox,
     QHeaderView,
-    QLabel,
-    QPushButton,
     QTableWidget,
     QTableWidgetItem,
     QVBoxLayout,
@@ -23,11 +20,11 @@ from PySide6.QtWidgets import (
 )
 
 from telesim_gui.core.teleop.limits_model import LimitsModel
+from telesim_gui.core.teleop.status import SAFETY, LimitsResult
 from telesim_gui.ui.panels.bridge import GuiBridge
+from telesim_gui.ui.panels.limits_groups import AXES, planes_group, workspace_group
 from telesim_gui.ui.panels.plane_table import PlaneTable
-from telesim_gui.ui.panels.widgets import NumberBox, show_value
-
-AXES = "xyz"
+from telesim_gui.ui.panels.widgets import NumberBox, refusal_label, show_value
 
 
 class SafetyPanel(QWidget):
@@ -39,11 +36,7 @@ class SafetyPanel(QWidget):
         layout.addWidget(self._plane_group(), 1)
         layout.addWidget(self._caps_group())
         layout.addWidget(self._workspace_group())
-        self.rejection = QLabel()
-        self.rejection.setObjectName("safety-rejection")
-        self.rejection.setWordWrap(True)
-        self.rejection.setStyleSheet("color: #b00020;")
-        self.rejection.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.rejection = refusal_label("safety-rejection")
         layout.addWidget(self.rejection)
         GuiBridge(limits.changed, self._on_changed, self)
         GuiBridge(limits.rejected, self._on_rejected, self)
@@ -51,15 +44,8 @@ class SafetyPanel(QWidget):
 
     # --- building ----------------------------------------------------------------------------
     def _plane_group(self) -> QGroupBox:
-        group = QGroupBox("Safety planes (the robot stays on the side the normal points to)")
         self.planes = PlaneTable(self.limits)
-        add = QPushButton("Add plane")
-        add.setObjectName("add-plane")
-        add.clicked.connect(self.add_plane)
-        box = QVBoxLayout(group)
-        box.addWidget(self.planes)
-        box.addWidget(add, 0, Qt.AlignmentFlag.AlignLeft)
-        return group
+        return planes_group(self.planes, self.add_plane)
 
     def _caps_group(self) -> QGroupBox:
         group = QGroupBox("Margin and speed caps")
@@ -93,20 +79,16 @@ class SafetyPanel(QWidget):
         return group
 
     def _workspace_group(self) -> QGroupBox:
-        group = QGroupBox("Workspace box the TCP stays in (m, robot base frame)")
-        grid = QGridLayout(group)
         self.workspace: dict[tuple[str, int], NumberBox] = {}
-        for col, axis in enumerate(AXES, start=1):
-            grid.addWidget(QLabel(axis), 0, col, Qt.AlignmentFlag.AlignCenter)
-        for row, end in enumerate(("min", "max"), start=1):
-            grid.addWidget(QLabel(end), row, 0)
-            for k in range(3):
-                box = NumberBox()
-                box.setObjectName(f"workspace-{end}-{AXES[k]}")
-                box.valueChanged.connect(lambda v, end=end, k=k: self._set_workspace(end, k, v))
-                self.workspace[(end, k)] = box
-                grid.addWidget(box, row, k + 1)
-        return group
+
+        def corner(end: str, k: int) -> NumberBox:
+            box = NumberBox()
+            box.setObjectName(f"workspace-{end}-{AXES[k]}")
+            box.valueChanged.connect(lambda v: self._set_workspace(end, k, v))
+            self.workspace[(end, k)] = box
+            return box
+
+        return workspace_group(corner)
 
     # --- editing -----------------------------------------------------------------------------
     def add_plane(self) -> bool:
@@ -141,7 +123,7 @@ class SafetyPanel(QWidget):
         self.rejection.clear()  # the last edit went through: an older refusal no longer applies
         self.refresh()
 
-    def _on_rejected(self, message: str) -> None:
-        if not message.startswith("gripper"):  # the gripper panel shows its own
-            self.rejection.setText(f"Not applied — {message}")
+    def _on_rejected(self, refused: LimitsResult) -> None:
+        if refused.part == SAFETY:  # the gripper panel shows the gripper's
+            self.rejection.setText(f"Not applied — {refused.message}")
         self.refresh()  # the refused value snaps back to the one in force

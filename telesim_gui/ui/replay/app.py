@@ -5,18 +5,17 @@ profile that is missing or has other joints — is one line naming the file, nev
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 
-from telesim_gui import __version__
 from telesim_gui.core.config.problems import ProfileInvalid
 from telesim_gui.core.config.registry import DEFAULT_PROFILE, LoadedProfile
 from telesim_gui.core.recording.timeline import ReplayTimeline
 from telesim_gui.core.twin.profile_checks import load_checked_profile
+from telesim_gui.ui.event_loop import application, run_until_closed
 from telesim_gui.ui.replay.window import ReplayWindow
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
@@ -93,23 +92,13 @@ def run_replay(path: Path | str, quit_after: float | None = None, screenshot: Pa
         return EXIT_BAD_INPUT
     if timeline.warning:
         print(timeline.warning, file=sys.stderr)
-    app = QApplication.instance() or QApplication(sys.argv[:1])
-    app.setApplicationName("telesim-gui")
-    app.setApplicationVersion(__version__)
+    app = application()
     window = ReplayWindow(timeline, loaded, renderer=renderer)
     window.show()
     if play:
         window.play()
     result = {"code": EXIT_OK}
-    signal.signal(signal.SIGINT, lambda *_: window.close())
-    keepalive = QTimer()
-    keepalive.start(250)  # lets Python see Ctrl+C while Qt's loop runs
-    keepalive.timeout.connect(lambda: None)
     if screenshot is not None:
         _screenshot_when_drawn(app, window, Path(screenshot), result)
-    if quit_after is not None:
-        QTimer.singleShot(int(quit_after * 1000), window.close)
-    app.lastWindowClosed.connect(app.quit)
-    app.exec()
-    window.close()
+    run_until_closed(app, window, quit_after)
     return result["code"]

@@ -27,6 +27,7 @@ from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui.replay.plots import ReplayPlots
 from telesim_gui.ui.replay.timeline_bar import TimelineBar
+from telesim_gui.ui.twin_renderer import close_twin, start_renderer
 from telesim_gui.ui.twin_view import TwinView
 
 RENDER_SIZE = (640, 480)
@@ -51,11 +52,30 @@ class ReplayWindow(QMainWindow):
         self._shown_index = -1
         self._shown_cubes = None
         self._show_ghost = len(timeline.robot_t) > 0 and timeline.robot_output != SIMULATED_ROBOT
+        self._build_central()
+        self._build_status_bar()
+        self._connect_transport()
+        self.renderer: RendererProcess | None = None
+        if renderer is not None:
+            self.renderer = start_renderer(self.session, self.twin_view, RENDER_SIZE, prefer=renderer,
+                                           on_change_only=True)
+            aspect = RENDER_SIZE[0] / RENDER_SIZE[1]
+            self.renderer.set_camera(camera.preset(loaded.profile, camera.PRESETS[0], aspect))
+        else:
+            self.twin_view.set_message("no renderer")
+        self._timer = QTimer(self)
+        self._timer.setInterval(TICK_MS)
+        self._timer.timeout.connect(self._tick)
+        self._timer.start()
+        self.show_time(timeline.start)
 
+    # --- building -------------------------------------------------------------------------------
+    def _build_central(self) -> None:
+        """The twin over the plots, the timeline bar below both."""
         self.twin_view = TwinView()
-        self.bar = TimelineBar(timeline)
+        self.bar = TimelineBar(self.timeline)
         kin = ArmKinematics(self.session.world)  # the twin's own world: show_time puts the arm back
-        self.plots = ReplayPlots(timeline, fk=lambda q: kin.tcp_pose(q)[0])
+        self.plots = ReplayPlots(self.timeline, fk=lambda q: kin.tcp_pose(q)[0])
         split = QSplitter(Qt.Orientation.Vertical)
         split.addWidget(self.twin_view)
         split.addWidget(self.plots)
@@ -67,40 +87,27 @@ class ReplayWindow(QMainWindow):
         column.addWidget(split, 1)
         column.addWidget(self.bar)
         self.setCentralWidget(central)
+
+    def _build_status_bar(self) -> None:
         self.hold_label = QLabel()
         self.hold_label.setObjectName("hold-label")
         self.event_label = QLabel()
         self.event_label.setObjectName("event-label")
         self.statusBar().addPermanentWidget(self.hold_label)
         self.statusBar().addPermanentWidget(self.event_label)
-        if timeline.warning:
-            self.statusBar().showMessage(timeline.warning)
+        if self.timeline.warning:
+            self.statusBar().showMessage(self.timeline.warning)
 
+    def _connect_transport(self) -> None:
+        """The timeline bar's buttons and the keys: Space, ←/→, Home/End."""
         self.bar.seek_requested.connect(self.seek)
         self.bar.play_toggled.connect(self.toggle_play)
         self.bar.speed_changed.connect(self.set_speed)
         self._key("Space", self.toggle_play)
         self._key("Left", lambda: self.seek(self.playback.now() - SKIP_S))
         self._key("Right", lambda: self.seek(self.playback.now() + SKIP_S))
-        self._key("Home", lambda: self.seek(timeline.start))
-        self._key("End", lambda: self.seek(timeline.end))
-
-        self.renderer: RendererProcess | None = None
-        if renderer is not None:
-            ref = str(loaded.path) if loaded.origin == "file" else loaded.label
-            self.renderer = RendererProcess(ref, *RENDER_SIZE, prefer=renderer, on_change_only=True)
-            self.renderer.start()
-            self.session.state_changed.connect(self.renderer.set_state)
-            aspect = RENDER_SIZE[0] / RENDER_SIZE[1]
-            self.renderer.set_camera(camera.preset(loaded.profile, camera.PRESETS[0], aspect))
-            self.twin_view.attach(self.renderer)
-        else:
-            self.twin_view.set_message("no renderer")
-        self._timer = QTimer(self)
-        self._timer.setInterval(TICK_MS)
-        self._timer.timeout.connect(self._tick)
-        self._timer.start()
-        self.show_time(timeline.start)
+        self._key("Home", lambda: self.seek(self.timeline.start))
+        self._key("End", lambda: self.seek(self.timeline.end))
 
     def _key(self, keys: str, slot) -> None:
         action = QAction(self)
@@ -159,10 +166,6 @@ class ReplayWindow(QMainWindow):
     def closeEvent(self, event) -> None:
         self._timer.stop()
         self.twin_view.detach()
-        if self.renderer is not None:
-            self.renderer.stop()
-            self.renderer = None
-        if self.session is not None:
-            self.session.close()
-            self.session = None
+        close_twin(self.renderer, self.session)
+        self.renderer = self.session = None
         super().closeEvent(event)

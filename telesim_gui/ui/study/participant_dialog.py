@@ -17,7 +17,6 @@ from PySide6.QtWidgets import (
     QFormLayout,
     QLabel,
     QLineEdit,
-    QScrollArea,
     QSpinBox,
     QVBoxLayout,
     QWidget,
@@ -28,7 +27,7 @@ from telesim_gui.core.study.questionnaires import parse_answers
 from telesim_gui.core.study.records import Participant
 from telesim_gui.ui.study.labels import problem_label
 from telesim_gui.ui.study.questionnaire_dialog import required_message
-from telesim_gui.ui.study.questionnaire_form import QuestionnaireForm
+from telesim_gui.ui.study.questionnaire_form import QuestionnaireForm, scrolled
 
 PSEUDONYM = re.compile(r"^[A-Za-z]{0,4}[-_.]?\d{1,6}$")  # up to 4 letters, then digits
 Begin = Callable[[Participant], "str | None"]  # a problem to show, or None when the session started
@@ -64,9 +63,7 @@ class ParticipantDialog(QDialog):
         self.number_box.valueChanged.connect(self._show_order)
         self.consent_box = QCheckBox("The participant has read the information sheet and given informed consent")
         self.form = QuestionnaireForm([protocol.questionnaires.pre])
-        scroll = QScrollArea()
-        scroll.setWidgetResizable(True)
-        scroll.setWidget(self.form)
+        scroll = scrolled(self.form)
         self.error = problem_label("participant-error")
         buttons = QDialogButtonBox()
         self.begin_button = buttons.addButton("Start session", QDialogButtonBox.ButtonRole.AcceptRole)

@@ -12,14 +12,13 @@ from collections.abc import Callable, Mapping
 from PySide6.QtWidgets import (
     QDialog,
     QDialogButtonBox,
-    QScrollArea,
     QVBoxLayout,
     QWidget,
 )
 
 from telesim_gui.core.study.questionnaires import Item, Questionnaire
 from telesim_gui.ui.study.labels import problem_label
-from telesim_gui.ui.study.questionnaire_form import QuestionnaireForm
+from telesim_gui.ui.study.questionnaire_form import QuestionnaireForm, scrolled
 
 Submit = Callable[[Mapping[str, object]], "str | None"]  # a problem to show, or None when recorded
 
@@ -45,9 +44,7 @@ class QuestionnaireDialog(QDialog):
         self.setModal(False)
         self.on_submit = on_submit
         self.form = QuestionnaireForm(questionnaires)
-        scroll = QScrollArea()
-        scroll.setWidgetResizable(True)
-        scroll.setWidget(self.form)
+        scroll = scrolled(self.form)
         self.error = problem_label("questionnaire-error")
         buttons = QDialogButtonBox()
         self.submit_button = buttons.addButton("Submit", QDialogButtonBox.ButtonRole.AcceptRole)

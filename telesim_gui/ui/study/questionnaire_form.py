@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QLineEdit,
     QRadioButton,
+    QScrollArea,
     QSpinBox,
     QVBoxLayout,
     QWidget,
@@ -114,6 +115,14 @@ class QuestionnaireForm(QWidget):
     def missing(self) -> list[Item]:
         given = self.values()
         return [item for item_id, item in self.items.items() if item.required and item_id not in given]
+
+
+def scrolled(form: QWidget) -> QScrollArea:
+    """A questionnaire is longer than a laptop's screen: the form scrolls, its dialog's buttons stay."""
+    scroll = QScrollArea()
+    scroll.setWidgetResizable(True)
+    scroll.setWidget(form)
+    return scroll
 
 
 def _field(item: Item) -> QWidget:

@@ -19,7 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from telesim_gui.core.study.journal import JournalUnreadable
+from telesim_gui.core.study.journal import JournalUnreadable, StudyDiskFault
 from telesim_gui.core.study.protocol_loader import ProtocolInvalid, list_protocols
 from telesim_gui.core.study.records import Participant
 from telesim_gui.core.study.session import SessionStateError
@@ -34,6 +34,9 @@ from telesim_gui.ui.study.study_export import (
     export_whole_study,
 )
 from telesim_gui.ui.study.study_mode import StudyMode, default_folder
+
+READ_ONLY_NOTE = ("{folder} cannot be written (read-only): the study is open to export and analyse; "
+                  "to run sessions, make it writable or choose another study folder")
 
 
 class StudySetup(QWidget):
@@ -110,8 +113,9 @@ class StudySetup(QWidget):
         except SessionStateError as exc:
             self.message.emit(str(exc))
             return False
-        self.show_problems([])
-        self.message.emit(f"Study open: {self.mode.protocol.name} in {self.mode.folder}")  # type: ignore[union-attr]
+        self.show_problems([READ_ONLY_NOTE.format(folder=self.mode.folder)] if self.mode.read_only else [])
+        self.message.emit(f"Study open: {self.mode.protocol.name} in {self.mode.folder}"  # type: ignore[union-attr]
+                          + (" (read-only)" if self.mode.read_only else ""))
         self.refresh()
         self.offer_recovery()
         return True
@@ -136,6 +140,9 @@ class StudySetup(QWidget):
         opened = (m.protocol_ref, m.chosen_folder)
         if (m.journal is None or m.protocol is None or opened != self.chosen()) and not self.open_study():
             return None
+        if m.read_only:
+            self.message.emit(READ_ONLY_NOTE.format(folder=m.folder))
+            return None
         self.participant_dialog = ParticipantDialog(m.protocol, self._begin, m.next_number(), self)  # type: ignore[arg-type]
         self.participant_dialog.show()
         return self.participant_dialog
@@ -143,6 +150,9 @@ class StudySetup(QWidget):
     def _begin(self, participant: Participant) -> str | None:
         try:
             session = self.mode.begin(participant)
+        except StudyDiskFault as fault:  # said in the participant dialog, and in the fault dialog
+            self.mode.report_fault(fault, "the participant's session was not started")
+            return str(fault)
         except (ValueError, SessionStateError) as exc:
             return str(exc)
         self.message.emit(f"Session {session.session_id} started")
@@ -150,7 +160,12 @@ class StudySetup(QWidget):
 
     def end_session(self) -> None:
         if self.mode.busy:
-            self.mode.end()
+            try:
+                self.mode.end()
+            except StudyDiskFault as fault:
+                self.message.emit(f"The session was not ended: {fault}")
+                self.mode.report_fault(fault, "the session was not ended")
+                return
             self.message.emit("Session ended; everything logged is in the journal")
 
     def offer_recovery(self) -> RecoveryDialog | None:
@@ -172,19 +187,19 @@ class StudySetup(QWidget):
     def _resume(self, session_id: str) -> str | None:
         if self.mode.busy:
             return "End the session under way before resuming another one."
-        try:
-            self.mode.resume(session_id)
-        except (ValueError, KeyError) as exc:
-            return str(exc)
-        self.message.emit(f"Session {session_id} resumed, paused: press Resume when the participant is ready")
-        return None
+        return self._recover(self.mode.resume, session_id,
+                             f"Session {session_id} resumed, paused: press Resume when the participant is ready")
 
     def _close_interrupted(self, session_id: str) -> str | None:
+        return self._recover(self.mode.close_interrupted, session_id, f"Session {session_id} closed; its events are kept")
+
+    def _recover(self, action, session_id: str, done: str) -> str | None:
+        """The recovery dialog's answer: None when `action` worked (and `done` is said), else why not."""
         try:
-            self.mode.close_interrupted(session_id)
+            action(session_id)
         except (ValueError, KeyError) as exc:
             return str(exc)
-        self.message.emit(f"Session {session_id} closed; its events are kept")
+        self.message.emit(done)
         return None
 
     # --- results --------------------------------------------------------------------------------------
@@ -200,8 +215,8 @@ class StudySetup(QWidget):
             out_dir = Path(chosen)
         try:
             written = export_all(m.journal, out_dir, m.session.session_id if m.session else None)  # type: ignore[arg-type]
-        except OSError as exc:
-            self.message.emit(f"Export failed: {exc}")
+        except StudyDiskFault as fault:
+            self._export_failed(fault)
             return []
         self.message.emit(f"Exported {len(written)} files to {out_dir}")
         return written
@@ -214,10 +229,14 @@ class StudySetup(QWidget):
         inputs = m.folder / EXPORTS_DIR
         try:
             export_whole_study(m.journal, inputs)  # type: ignore[arg-type]
-        except OSError as exc:
-            self.message.emit(f"Export failed: {exc}")
+        except StudyDiskFault as fault:
+            self._export_failed(fault)
             return None
         self.analysis_window = AnalysisWindow(inputs, m.folder / ANALYSIS_DIR, self)
         self.analysis_window.show()
         self.analysis_window.run()
         return self.analysis_window
+
+    def _export_failed(self, fault: StudyDiskFault) -> None:
+        self.message.emit(f"Export failed: {fault}")
+        self.mode.report_fault(fault, "the export was not written")

@@ -3,12 +3,14 @@ and for the session on screen, from the journal (which stays the only raw copy).
 
 The whole study goes to the chosen folder itself, where `telesim-gui analyze` and the Analysis
 window look for it; each session to sessions/<session_id>/ beneath, so the two never mix.
+A disk that refuses the files is a StudyDiskFault naming the folder (export_journal.py).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from telesim_gui.core.study.export_journal import export_fault
 from telesim_gui.core.study.exports import export_study
 from telesim_gui.core.study.journal import StudyJournal
 
@@ -17,13 +19,19 @@ ANALYSIS_DIR = "analysis"
 
 
 def export_whole_study(journal: StudyJournal, out_dir: Path) -> list[Path]:
-    return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers())
+    try:
+        return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers())
+    except OSError as exc:
+        raise export_fault(exc, out_dir) from None
 
 
 def export_session(journal: StudyJournal, session_id: str, out_dir: Path) -> list[Path]:
     participant_id = journal.session(session_id).participant_id
-    return export_study(Path(out_dir), journal.events(session_id), journal.phase_runs(session_id),
-                        journal.answers(participant_id))
+    try:
+        return export_study(Path(out_dir), journal.events(session_id), journal.phase_runs(session_id),
+                            journal.answers(participant_id))
+    except OSError as exc:
+        raise export_fault(exc, out_dir) from None
 
 
 def export_all(journal: StudyJournal, out_dir: Path, session_id: str | None = None) -> list[Path]:

@@ -16,7 +16,8 @@ from pathlib import Path
 from PySide6.QtCore import QObject, Signal
 
 from telesim_gui.core import paths
-from telesim_gui.core.study.journal import FILENAME, SessionRecord, StudyJournal
+from telesim_gui.core.study.journal import FILENAME, SessionRecord, StudyDiskFault, StudyJournal
+from telesim_gui.core.study.journal_faults import READ_ONLY
 from telesim_gui.core.study.protocol import Protocol
 from telesim_gui.core.study.protocol_loader import DEFAULT_PROTOCOL, load_protocol
 from telesim_gui.core.study.records import Participant
@@ -33,6 +34,7 @@ def default_folder(protocol_name: str) -> Path:
 class StudyMode(QObject):
     session_changed = Signal(object)  # the StudySession now shown (a new, resumed or ended one)
     condition_due = Signal(object)  # a Condition became the current one: the window sets it up
+    disk_fault = Signal(object, str)  # a StudyDiskFault and what it stopped: the first of each spell
 
     def __init__(self, protocol_ref: str = DEFAULT_PROTOCOL, folder: Path | None = None, *,
                  clock: Callable[[], float] = time.monotonic, parent: QObject | None = None):
@@ -46,6 +48,7 @@ class StudyMode(QObject):
         self.session: StudySession | None = None
         self._bridge: GuiBridge | None = None
         self._applied: tuple[str, int] | None = None
+        self._fault_said: tuple[StudyJournal | None, int] | None = None
 
     # --- which study ----------------------------------------------------------------------------
     @property
@@ -54,6 +57,11 @@ class StudyMode(QObject):
             return self.chosen_folder
         name = self.protocol.name if self.protocol else Path(self.protocol_ref).stem
         return default_folder(name)
+
+    @property
+    def read_only(self) -> bool:
+        """The study is open only to read (its folder cannot be written): export, but log nothing."""
+        return self.journal is not None and self.journal.read_only
 
     @property
     def busy(self) -> bool:
@@ -67,7 +75,12 @@ class StudyMode(QObject):
             raise SessionStateError("end the session under way before opening another study")
         protocol = load_protocol(protocol_ref or self.protocol_ref)
         target = Path(folder) if folder else default_folder(protocol.name)
-        journal = StudyJournal.open(target)
+        try:
+            journal = StudyJournal.open(target)
+        except StudyDiskFault as fault:
+            if fault.kind != READ_ONLY or not (target / FILENAME).is_file():
+                raise
+            journal = StudyJournal.open_to_read(target)  # read-only media: it still exports
         self.close_journal()
         self.protocol_ref, self.protocol, self.journal = protocol_ref or self.protocol_ref, protocol, journal
         self.chosen_folder = Path(folder) if folder else None
@@ -97,6 +110,8 @@ class StudyMode(QObject):
             if not (self.folder / FILENAME).is_file():
                 return []
             self.journal = StudyJournal.open(self.folder)
+        if self.journal.read_only:
+            return []  # none can be resumed where nothing can be written
         return self.journal.open_sessions()
 
     def resume(self, session_id: str) -> StudySession:
@@ -146,15 +161,32 @@ class StudyMode(QObject):
                 s.log(event.kind, cube=event.cube, source="auto")
             except SessionStateError:
                 break  # the phase's time was up: the rest belongs to no phase
+            except StudyDiskFault as fault:
+                self.report_fault(fault, f"the twin's {event.kind} was not logged")
+                break
             logged += 1
         return logged
+
+    # --- the disk failing -----------------------------------------------------------------------
+    def report_fault(self, fault: StudyDiskFault, not_done: str = "") -> bool:
+        """Say a disk fault (disk_fault) once per spell: while the disk goes on refusing (every
+        checkpoint of a running phase on a full disk), the experimenter is not shown it again
+        until a write has gone through in between. True if it was said now."""
+        spell = (self.journal, self.journal.fault_spells if self.journal is not None else -1)
+        if self._fault_said is not None and self._fault_said[0] is spell[0] and spell[1] >= 0 \
+                and self._fault_said[1] == spell[1]:
+            return False
+        self._fault_said = spell
+        self.disk_fault.emit(fault, not_done)
+        return True
 
     # --- shutdown -------------------------------------------------------------------------------
     def shut_down(self) -> None:
         """The window closes: a running phase is paused (its time checkpointed) and the session
         left open in the journal, so the next start offers to resume it."""
         if self.session is not None and self.session.step == Step.RUNNING:
-            with contextlib.suppress(SessionStateError):
+            # A disk that fails now keeps the last checkpoint: the restart picks the phase up there.
+            with contextlib.suppress(SessionStateError, StudyDiskFault):
                 self.session.pause()
         self.close_journal()
 

@@ -3,7 +3,8 @@
 The panel owns no study state: it shows the StudySession (repainting when the session says it
 changed, and its clocks at 10 Hz) and calls its methods. Its tick also ends a phase whose time
 is up; the session then moves on by itself, and the questionnaire opens when it is due.
-A refused action (logging with no phase running, …) becomes one status-bar line, never an error.
+A refused action (logging with no phase running, …) becomes one status-bar line, never an error;
+a disk that fails under the journal (full, read-only, removed) a dialog (disk_fault_dialog.py).
 """
 
 from __future__ import annotations
@@ -24,10 +25,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from telesim_gui.core.study.journal import StudyDiskFault
 from telesim_gui.core.study.session import SessionStateError, Step, StudySession
 from telesim_gui.ui.panels.bridge import GuiBridge
 from telesim_gui.ui.panels.widgets import show_checked
 from telesim_gui.ui.study.counters_view import CountersView
+from telesim_gui.ui.study.disk_fault_dialog import DiskFaultDialog
 from telesim_gui.ui.study.event_keys import EVENT_KEYS, NOTE_KEY, RESET_KEY, UNDO_KEY, key_action
 from telesim_gui.ui.study.labels import problem_label
 from telesim_gui.ui.study.phase_view import PhaseView, elapsed_text
@@ -52,6 +55,7 @@ class StudyPanel(QWidget):
         self.mode, self.reset_twin, self.twin_detects = mode, reset_twin, twin_detects
         self.session: StudySession | None = None
         self.questionnaire_dialog: QuestionnaireDialog | None = None
+        self.disk_fault_dialog: DiskFaultDialog | None = None
         self._bridge: GuiBridge | None = None
         self._asked: tuple[str, int] | None = None
         self._focus_before_note: QWidget | None = None
@@ -91,6 +95,7 @@ class StudyPanel(QWidget):
         self.timer.timeout.connect(self.tick)
         self.timer.start()
         mode.session_changed.connect(self.set_session)
+        mode.disk_fault.connect(self.show_disk_fault)
         self.set_session(mode.session)
 
     def _layout(self) -> None:
@@ -148,14 +153,19 @@ class StudyPanel(QWidget):
         if s is None:
             return
         step = s.step
-        s.tick()  # ends the phase at zero
+        try:
+            s.tick()  # ends the phase at zero
+        except StudyDiskFault as fault:
+            self.disk_failed(fault, "the phase's end was not logged (it is tried again)" if s.remaining_s <= 0
+                             else "the phase's time so far was not saved")
+            return
         if s.step != step:
             self.refresh()  # the next step (and its questionnaire) shows with the zero
         else:
             self.phase_view.show_clocks(s)
 
     # --- the experimenter's controls --------------------------------------------------------------
-    def _do(self, action: Callable[[], object]) -> object:
+    def _do(self, action: Callable[[], object], not_done: str = "that was not done") -> object:
         if self.session is None:
             self.message.emit("No session: open a study and add a participant (New participant…)")
             return None
@@ -164,30 +174,35 @@ class StudyPanel(QWidget):
         except SessionStateError as exc:
             self.message.emit(str(exc))
             return None
+        except StudyDiskFault as fault:
+            self.disk_failed(fault, not_done)
+            return None
         self.refresh()  # at once, not when the queued `changed` arrives: the next click must fit
         return done
 
     def start(self) -> None:
         s = self.session
-        self._do(lambda: s.resume() if s.step == Step.PAUSED else s.start())  # type: ignore[union-attr]
+        self._do(lambda: s.resume() if s.step == Step.PAUSED else s.start(),  # type: ignore[union-attr]
+                 "the phase did not start")
 
     def pause(self) -> None:
-        self._do(lambda: self.session.pause())  # type: ignore[union-attr]
+        self._do(lambda: self.session.pause(), "the phase was not paused")  # type: ignore[union-attr]
 
     def stop(self) -> None:
-        self._do(lambda: self.session.stop())  # type: ignore[union-attr]
+        self._do(lambda: self.session.stop(), "the phase was not stopped")  # type: ignore[union-attr]
 
     def next(self) -> None:
         step = self.session.step if self.session else Step.DONE
         if step == Step.READY:
-            self._do(lambda: self.session.skip())  # type: ignore[union-attr]
+            self._do(lambda: self.session.skip(), "the phase was not skipped")  # type: ignore[union-attr]
         elif step == Step.QUESTIONNAIRE:
             self.ask_questionnaire()
         elif step == Step.DONE:
             self.setup.new_participant()
 
     def log(self, kind: str, note: str = ""):
-        event = self._do(lambda: self.session.log(kind, note=note))  # type: ignore[union-attr]
+        event = self._do(lambda: self.session.log(kind, note=note),  # type: ignore[union-attr]
+                         f"the {kind} was not logged")
         if event is not None:
             self.last_event.setText(f"Logged {kind} at {elapsed_text(event.t_s)}")
         return event
@@ -217,8 +232,8 @@ class StudyPanel(QWidget):
             self._focus_before_note.setFocus()
 
     def undo(self) -> None:
-        undone = self._do(lambda: self.session.undo())  # type: ignore[union-attr]
-        if self.session is not None:
+        undone = self._do(lambda: self.session.undo(), "nothing was undone")  # type: ignore[union-attr]
+        if self.session is not None and self.session.journal.fault is None:
             self.last_event.setText(f"Undone: {undone.event} at {elapsed_text(undone.t_s)}" if undone
                                     else "Nothing of yours to undo in this phase")
 
@@ -237,10 +252,25 @@ class StudyPanel(QWidget):
     def _answer(self, answers) -> str | None:
         try:
             self.session.submit_questionnaire(answers)  # type: ignore[union-attr]
+        except StudyDiskFault as fault:
+            self.disk_failed(fault, "the answers were not recorded (they are still in the form)")
+            return str(fault)
         except (ValueError, SessionStateError) as exc:
             return str(exc)
         self.message.emit("Answers recorded")
         return None
+
+    # --- the disk failing --------------------------------------------------------------------------
+    def disk_failed(self, fault: StudyDiskFault, not_done: str) -> None:
+        """Every refused write is a status line; the first of a spell also a dialog (show_disk_fault)."""
+        self.message.emit(f"{not_done[:1].upper()}{not_done[1:]}: {fault}")
+        self.mode.report_fault(fault, not_done)
+
+    def show_disk_fault(self, fault: StudyDiskFault, not_done: str = "") -> DiskFaultDialog:
+        if self.disk_fault_dialog is None:
+            self.disk_fault_dialog = DiskFaultDialog(self)
+        self.disk_fault_dialog.say(str(fault), not_done)
+        return self.disk_fault_dialog
 
     def show_condition_problems(self, lines: list[str]) -> None:
         """What the window could not set up for the condition (see condition_setup.py)."""

@@ -26,7 +26,7 @@ class WindowStudy:
         """`window`: the MainWindow (its controller, open_profile, engage action, status bar)."""
         self.window = window
         self.mode = StudyMode(parent=window)
-        self.panel = StudyPanel(self.mode, reset_twin=window._reset_twin_cubes, twin_detects=self.twin_detects)
+        self.panel = StudyPanel(self.mode, reset_twin=window.reset_twin_cubes, twin_detects=self.twin_detects)
         window.docks.add_study(self.panel)
         for action in self.panel.shortcut_actions():
             window.addAction(action)  # the keys also work with the Study dock floating

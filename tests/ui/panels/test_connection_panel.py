@@ -29,8 +29,8 @@ def free_udp_port() -> int:
 
 def choose_udp(panel, port) -> None:
     panel.kind.setCurrentIndex(panel.kind.findData(UDP))
-    panel.host.setText("127.0.0.1")
-    panel.port.setText(str(port))
+    panel.source_field(UDP, "host").setText("127.0.0.1")
+    panel.source_field(UDP, "port").setText(str(port))
 
 
 def test_connecting_udp_on_a_free_port_makes_it_the_source(panel, controller, qtbot):
@@ -51,7 +51,7 @@ def test_reconnecting_the_same_port_does_not_collide_with_itself(panel, controll
     choose_udp(panel, free_udp_port())
     panel.connect_button.click()
     first = controller.source
-    panel.device_id.setText("right-hand")
+    panel.source_field(UDP, "device_id").setText("right-hand")
     panel.connect_button.click()
     assert "udp://" in answer(qtbot, panel, yes=True)  # a live source is switched only when confirmed
     assert controller.source is not first and controller.source.status().state == "connected"
@@ -79,7 +79,7 @@ def test_a_port_in_use_is_a_message_and_the_virtual_controller_drives(panel, con
 
 def test_a_remote_host_is_refused_with_the_sources_reason(panel, controller):
     choose_udp(panel, free_udp_port())
-    panel.host.setText("0.0.0.0")
+    panel.source_field(UDP, "host").setText("0.0.0.0")
     panel.connect_button.click()
     assert "only loopback" in panel.message.text()
     assert controller.source is controller.virtual
@@ -87,7 +87,7 @@ def test_a_remote_host_is_refused_with_the_sources_reason(panel, controller):
 
 def test_a_scripted_hand_drives_the_pipeline(panel, controller, qtbot):
     panel.kind.setCurrentIndex(panel.kind.findData(SCRIPT))
-    panel.script.setCurrentText("figure8")
+    panel.source_field(SCRIPT, "name").setCurrentText("figure8")
     panel.connect_button.click()
     assert isinstance(controller.source, ScriptedSource)
     controller.set_engaged(True)  # the window's engage: a new device never moves the arm by itself
@@ -148,7 +148,11 @@ def test_every_driver_is_listed_and_a_missing_library_says_what_to_install(panel
     monkeypatch.setattr(driver, "_find_spec", lambda name: None if name == "roslibpy" else object())
     from telesim_gui.core.devices import registry
 
-    registry._cache.clear()
+    def reload_drivers() -> None:
+        for kind in ("source", "output", "gripper"):
+            registry.drivers(kind, refresh=True)
+
+    reload_drivers()
     try:
         fresh = ConnectionPanel(panel.controller)
         index = fresh.sources.kind.findData("ros")
@@ -159,7 +163,8 @@ def test_every_driver_is_listed_and_a_missing_library_says_what_to_install(panel
         assert "pip install" in fresh.message.text()
         fresh.stop()
     finally:
-        registry._cache.clear()
+        monkeypatch.undo()
+        reload_drivers()  # the real packages again, for the panels of later tests
 
 
 def test_choosing_an_output_swaps_it_and_a_bad_one_keeps_the_current(panel, controller, qtbot):

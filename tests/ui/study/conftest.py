@@ -7,20 +7,9 @@ import pytest
 import yaml
 
 from telesim_gui.core.study.records import Participant
+from telesim_gui.testing.clock import FakeClock
 from telesim_gui.ui.study.study_mode import StudyMode
 from telesim_gui.ui.study.study_panel import StudyPanel
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 1000.0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def advance(self, seconds: float) -> None:
-        self.now += seconds
-
 
 PROTOCOL = {
     "schema_version": 1, "name": "pilot", "order": "latin_square", "training_s": 60, "task_s": 120,

@@ -29,7 +29,7 @@ def shared_window(qapp, tmp_path_factory):
 @pytest.fixture
 def window(qtbot, shared_window):
     win, base = shared_window
-    win.study.end()
+    win.study_link.mode.end()
     activate(qtbot, win, owned=False)
     assert win.controller.wait_ready(120)
     return win
@@ -38,16 +38,16 @@ def window(qtbot, shared_window):
 def test_the_record_button_writes_a_file_of_the_session(qtbot, window, shared_window, monkeypatch):
     _, base = shared_window
     monkeypatch.setenv("TELESIM_DATA_DIR", str(base / "data"))
-    window.record_action.trigger()
-    assert window.recording.path and window.record_action.isChecked()  # asked for: shown at once
-    qtbot.waitUntil(lambda: not window.recording.pending, timeout=10_000)  # the pipeline answered
-    assert window.recording.path.startswith(str(paths.user_recordings_dir()))
-    assert window.recording_label.text().startswith("● REC ")
+    window.recordings.record_action.trigger()
+    assert window.recordings.control.path and window.recordings.record_action.isChecked()  # asked for: shown at once
+    qtbot.waitUntil(lambda: not window.recordings.control.pending, timeout=10_000)  # the pipeline answered
+    assert window.recordings.control.path.startswith(str(paths.user_recordings_dir()))
+    assert window.recordings.label.text().startswith("● REC ")
     qtbot.waitUntil(lambda: window.controller.recording_status().written > 900, timeout=10_000)
-    path = window.recording.path
-    window.record_action.trigger()
-    assert window.recording.path == "" and not window.record_action.isChecked()
-    assert window.recording_label.text() == ""
+    path = window.recordings.control.path
+    window.recordings.record_action.trigger()
+    assert window.recordings.control.path == "" and not window.recordings.record_action.isChecked()
+    assert window.recordings.label.text() == ""
     qtbot.waitUntil(lambda: "0 dropped" in window.statusBar().currentMessage(), timeout=10_000)  # the summary
     assert sum(1 for _ in Recording(path, {COMMAND})) > 200
 
@@ -55,30 +55,33 @@ def test_the_record_button_writes_a_file_of_the_session(qtbot, window, shared_wi
 def test_a_study_phase_records_itself_with_its_events(qtbot, window, tmp_path):
     protocol = write_protocol(tmp_path / "pilot.yaml", training_s=0, conditions=[
         {"name": "A", "robot": "ur3_t42", "controller": "keyboard"}])
-    window.study.open(str(protocol), tmp_path / "study")
-    session = begin(window.study)
-    window.study_panel.start()
-    qtbot.waitUntil(lambda: window.recording.by_study)  # the session's change reaches the window's thread
-    assert window.record_action.isChecked()
-    path = window.recording.path
+    window.study_link.mode.open(str(protocol), tmp_path / "study")
+    session = begin(window.study_link.mode)
+    window.study_link.panel.start()
+    # The session's change reaches the window's thread, and the pipeline has started the file
+    # (StartRecording is a slow request: an event sent before it is answered is not recorded).
+    qtbot.waitUntil(lambda: window.recordings.control.by_study and not window.recordings.control.pending,
+                    timeout=10_000)
+    assert window.recordings.record_action.isChecked()
+    path = window.recordings.control.path
     folder = tmp_path / "study" / "sessions" / session.session_id
     assert path.startswith(str(folder)) and path.endswith(".mcap") and Path(path).name.startswith("A-task-")
-    window.study_panel.log("pick")
-    window.study_panel.log("place")
+    window.study_link.panel.log("pick")
+    window.study_link.panel.log("place")
     qtbot.waitUntil(lambda: window.controller.recording_status().written > 300, timeout=10_000)
-    window.study_panel.stop()  # the phase ends: so does its recording
-    qtbot.waitUntil(lambda: window.recording.path == "")
-    assert not window.record_action.isChecked()
+    window.study_link.panel.stop()  # the phase ends: so does its recording
+    qtbot.waitUntil(lambda: window.recordings.control.path == "")
+    assert not window.recordings.record_action.isChecked()
     kinds = [r.value.event for r in Recording(path, {STUDY_EVENT})]
     assert kinds[-2:] == ["pick", "place"]
     # Switched off, a phase records nothing.
-    window.study_panel.record_phases_box.setChecked(False)  # the Study dock's box
+    window.study_link.panel.record_phases_box.setChecked(False)  # the Study dock's box
     try:
-        window.study.end()
-        window.study.open(str(protocol), tmp_path / "study2")
-        begin(window.study, number=2)
-        window.study_panel.start()
+        window.study_link.mode.end()
+        window.study_link.mode.open(str(protocol), tmp_path / "study2")
+        begin(window.study_link.mode, number=2)
+        window.study_link.panel.start()
         qtbot.wait(300)
-        assert window.recording.path == ""
+        assert window.recordings.control.path == ""
     finally:
-        window.study_panel.record_phases_box.setChecked(True)
+        window.study_link.panel.record_phases_box.setChecked(True)

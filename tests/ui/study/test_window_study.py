@@ -31,41 +31,41 @@ def shared_window(qapp, tmp_path_factory):
 @pytest.fixture
 def window(qtbot, shared_window):
     """The shared window, active, with no session left over from the test before."""
-    shared_window.study.end()
+    shared_window.study_link.mode.end()
     activate(qtbot, shared_window, owned=False)
     return shared_window
 
 
 def test_study_keys_clash_with_no_window_key(window):
     study = set(STUDY_KEYS)
-    ours = window.study_panel.shortcut_actions()
+    ours = window.study_link.panel.shortcut_actions()
     assert {a.shortcut().toString() for a in ours} == study
     own = {s.toString() for a in window.actions() if a not in ours for s in a.shortcuts()}
     assert {"E", "C", "H", "R", "V", "Space", "Esc", "Ctrl+R", "Ctrl+L"} <= own
     assert not study & own
     assert not study & ({QKeySequence(int(k)).toString() for k in MOVES} | {"G"})  # the virtual controller's
-    assert window.docks.docks["study"].widget().widget() is window.study_panel
+    assert window.docks.docks["study"].widget().widget() is window.study_link.panel
 
 
 def test_keys_from_the_twin_view_log_and_r_resets_and_logs(qtbot, window, tmp_path, ur3_copy):
     protocol = write_protocol(tmp_path / "pilot.yaml", training_s=0, conditions=[
         {"name": "A", "robot": "ur3_t42", "controller": "keyboard"}])
-    window.study.open(str(protocol), tmp_path / "study")
-    begin(window.study)
-    window.study_panel.start()
+    window.study_link.mode.open(str(protocol), tmp_path / "study")
+    begin(window.study_link.mode)
+    window.study_link.panel.start()
     # The phase's recording is asked for without waiting; its answer is a status-bar line too.
-    qtbot.waitUntil(lambda: window.recording.by_study and not window.recording.pending, timeout=10_000)
+    qtbot.waitUntil(lambda: window.recordings.control.by_study and not window.recordings.control.pending, timeout=10_000)
     window.twin_view.setFocus()
     for key in (Qt.Key.Key_P, Qt.Key.Key_L, Qt.Key.Key_X, Qt.Key.Key_R):
         qtbot.keyClick(window.twin_view, key)
-    assert [e for e, _ in logged(window.study)] == ["phase_start", "pick", "place", "collapse", "reset"]
+    assert [e for e, _ in logged(window.study_link.mode)] == ["phase_start", "pick", "place", "collapse", "reset"]
     qtbot.waitUntil(lambda: window.statusBar().currentMessage() == "Cubes reset")  # the pipeline reset them
     window.docks.docks["study"].raise_()
     qtbot.keyClick(window.twin_view, Qt.Key.Key_N)  # a note: its line takes the keys
-    qtbot.waitUntil(window.study_panel.note_edit.hasFocus)
-    qtbot.keyClicks(window.study_panel.note_edit, "pldxt")  # typing is not logging
-    qtbot.keyClick(window.study_panel.note_edit, Qt.Key.Key_Return)
-    assert [(e.event, e.note) for e in window.study.journal.events(window.study.session.session_id)][-2:] == [
+    qtbot.waitUntil(window.study_link.panel.note_edit.hasFocus)
+    qtbot.keyClicks(window.study_link.panel.note_edit, "pldxt")  # typing is not logging
+    qtbot.keyClick(window.study_link.panel.note_edit, Qt.Key.Key_Return)
+    assert [(e.event, e.note) for e in window.study_link.mode.journal.events(window.study_link.mode.session.session_id)][-2:] == [
         ("reset", ""), ("note", "pldxt")]
     assert window.twin_view.hasFocus()  # back where the keys work
 
@@ -73,18 +73,18 @@ def test_keys_from_the_twin_view_log_and_r_resets_and_logs(qtbot, window, tmp_pa
 def test_a_condition_opens_its_robot_and_says_what_it_cannot_open(qtbot, window, tmp_path, ur3_copy):
     protocol = write_protocol(tmp_path / "pilot.yaml", conditions=[
         {"name": "A", "robot": str(ur3_copy), "controller": "Vive tracker", "source": "openvr"}])
-    window.study.open(str(protocol), tmp_path / "study")
-    begin(window.study)
+    window.study_link.mode.open(str(protocol), tmp_path / "study")
+    begin(window.study_link.mode)
     assert window.session.loaded.path == ur3_copy and window.session.loaded.origin == "file"
-    shown = window.study_panel.condition_problems
+    shown = window.study_link.panel.condition_problems
     # The source is asked for without waiting; its refusal is shown when the pipeline answers.
     qtbot.waitUntil(lambda: shown.isVisible(), timeout=20_000)
     assert "Condition A: the source 'openvr' cannot be opened" in shown.text()
     assert "virtual" in window.controller.source_name.lower()
     # The demo: the autopilot drives, engaged; off gives the arm back to the virtual controller.
-    window.study_panel.autopilot_button.click()
+    window.study_link.panel.autopilot_button.click()
     qtbot.waitUntil(lambda: "autopilot" in window.controller.source_name and window.engage_action.isChecked(),
                     timeout=10_000)
-    window.study_panel.autopilot_button.click()
+    window.study_link.panel.autopilot_button.click()
     qtbot.waitUntil(lambda: "autopilot" not in window.controller.source_name
                     and not window.engage_action.isChecked(), timeout=10_000)

@@ -101,6 +101,12 @@ class BaxterRosGripper(GripperOutput):
         self._reading = None
         self._set_state("disconnected")
 
+    @property
+    def never_connected(self) -> str | None:
+        """Why this has not worked since connect(): the bridge never answered (after its connect
+        timeout) or rosbridge refused one of its topics; None otherwise."""
+        return None if self._link is None else self._link.first_failure()
+
     def _on_bridge(self, state: str, message: str | None) -> None:
         if self._link is None:
             return

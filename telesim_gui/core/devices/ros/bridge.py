@@ -13,16 +13,29 @@ its unsubscribe removes every listener of that topic name. So the bridge keeps i
 of subscriptions and advertisements and sends all of them the moment a connection is ready,
 before it reports "connected" — then status is honest: connected means messages flow.
 
+rosbridge refuses an op (a subscription whose type conflicts with the topic's publisher) only
+in its log, which it publishes on /rosout: the bridge reads the lines naming its own op ids
+there (bridge_word.py) and tells the drivers whose topic it was (add_refusal_listener).
+
+Every message is written on the reactor thread, and dropped there if the websocket closed in
+the meantime: roslibpy writes blindly, and a write racing a bridge restart made autobahn raise
+Disconnected inside the reactor, which Twisted printed as a traceback on stderr. The close is
+what the drivers' status reports; the lost message is counted (`unsent`).
+
 Callbacks (incoming messages, state changes) run on the reactor thread and must be quick.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+from telesim_gui.core.devices.ros import bridge_word
+from telesim_gui.core.devices.ros.bridge_word import Refusal
 
 LOG = logging.getLogger(__name__)
 
@@ -34,6 +47,7 @@ RECONNECT_MAX_S = 2.0  # … to at most this, so a bridge that comes back is fou
 # state is "connected", "error" (message says what) or "note" (a rosbridge status message)
 StateListener = Callable[[str, str | None], None]
 MessageCallback = Callable[[Any], None]
+RefusalListener = Callable[[Refusal, str], None]  # the refused op, and a sentence for people
 
 _registry: dict[tuple[str, int], RosBridge] = {}
 _registry_lock = threading.Lock()
@@ -70,6 +84,9 @@ class RosBridge:
         self._subs: dict[str, list[_Subscription]] = {}
         self._advertised: dict[str, list[str]] = {}  # topic -> the type of each advertiser
         self._listeners: list[StateListener] = []
+        self._refusal_listeners: list[RefusalListener] = []
+        self._tag = bridge_word.new_tag()  # our op ids, so rosbridge's log names them to us
+        self.unsent = 0  # messages a closing websocket did not take
         self._proto = None  # the open protocol, None while not connected
         self._closed = False
         self.connected = False
@@ -93,6 +110,11 @@ class RosBridge:
         # the same key would replace the lasting listener above.
         self._ros.call_later(0, lambda: factory.on_ready(lambda proto: self._on_ready(proto)))
         self._ros.call_later(CONNECT_TIMEOUT_S, self._check_connected)
+        self.subscribe(bridge_word.ROSOUT, None, self._on_rosout)  # untyped: ROS 1 and 2 differ
+
+    @property
+    def ever_connected(self) -> bool:
+        return self._ever_ready
 
     # --- for drivers ---
 
@@ -110,6 +132,13 @@ class RosBridge:
         with self._lock:
             if listener in self._listeners:
                 self._listeners.remove(listener)
+            if listener in self._refusal_listeners:
+                self._refusal_listeners.remove(listener)  # type: ignore[arg-type]
+
+    def add_refusal_listener(self, listener: RefusalListener) -> None:
+        """Tell `listener` of every op rosbridge refuses from now on (remove_listener undoes it)."""
+        with self._lock:
+            self._refusal_listeners.append(listener)
 
     def subscribe(self, topic: str, msg_type: str | None, callback: MessageCallback) -> object:
         """Call `callback(msg dict)` for every message on `topic`; `msg_type` None asks rosbridge
@@ -139,7 +168,7 @@ class RosBridge:
         if last:
             self._ros.off(topic)
             if proto is not None:
-                self._send(proto, {"op": "unsubscribe", "id": _sub_id(topic), "topic": topic})
+                self._send(proto, {"op": "unsubscribe", "id": self._id("subscribe", topic), "topic": topic})
 
     def advertise(self, topic: str, msg_type: str) -> None:
         with self._lock:
@@ -160,7 +189,7 @@ class RosBridge:
                 del self._advertised[topic]
             proto = self._proto
         if last and proto is not None:
-            self._send(proto, {"op": "unadvertise", "id": _adv_id(topic), "topic": topic})
+            self._send(proto, {"op": "unadvertise", "id": self._id("advertise", topic), "topic": topic})
 
     def publish(self, topic: str, msg: dict) -> bool:
         """Send one message now if connected (never queued for later: a command held back
@@ -194,6 +223,7 @@ class RosBridge:
         with self._lock:
             self._closed = True
             self._listeners.clear()
+            self._refusal_listeners.clear()
         self._ros.call_later(0, self._shut_down)
 
     # --- on the reactor thread ---
@@ -224,8 +254,25 @@ class RosBridge:
                                f"(no answer within {CONNECT_TIMEOUT_S:g} s); still trying")
 
     def _on_status(self, message) -> None:
+        refusal = bridge_word.from_status(self._tag, message)
+        if refusal is not None:
+            self._refused(refusal)
+            return
         text = f"rosbridge at {self.address}: {message.get('level', '')} {message.get('msg', '')}"
         self._notify("note", text.strip())
+
+    def _on_rosout(self, msg) -> None:
+        refusal = bridge_word.from_rosout(self._tag, msg)
+        if refusal is not None:
+            self._refused(refusal)
+
+    def _refused(self, refusal: Refusal) -> None:
+        sentence = refusal.sentence(self.address)
+        LOG.info("%s", sentence)  # the drivers' status says it; a headless run prints it once
+        with self._lock:
+            listeners = list(self._refusal_listeners)
+        for listener in listeners:
+            _safely(listener, refusal, sentence)
 
     def _dispatch(self, topic: str, msg: Any) -> None:
         with self._lock:
@@ -264,35 +311,47 @@ class RosBridge:
         for listener in listeners:
             _safely(listener, state, message)
 
+    def _id(self, op: str, topic: str) -> str:
+        return bridge_word.op_id(self._tag, op, topic)
+
     def _subscribe_op(self, topic: str) -> dict:
         types = [s.msg_type for s in self._subs.get(topic, ()) if s.msg_type]
-        op = {"op": "subscribe", "id": _sub_id(topic), "topic": topic}
+        op = {"op": "subscribe", "id": self._id("subscribe", topic), "topic": topic}
         if types:
             op["type"] = types[0]
         return op
 
-    @staticmethod
-    def _advertise_op(topic: str, msg_type: str) -> dict:
-        return {"op": "advertise", "id": _adv_id(topic), "topic": topic, "type": msg_type}
+    def _advertise_op(self, topic: str, msg_type: str) -> dict:
+        return {"op": "advertise", "id": self._id("advertise", topic), "topic": topic, "type": msg_type}
 
     def _send(self, proto, op: dict) -> bool:
-        from roslibpy import Message
-
-        if getattr(proto, "state", None) not in (None, getattr(proto, "STATE_OPEN", None)):
-            return False  # closing: autobahn would log every message sent now as an error
-        try:
-            proto.send_ros_message(Message(op))  # encodes here, queues the write on the reactor
-        except Exception:  # noqa: BLE001 - a connection closing under us loses this one message
+        """Encode here, write on the reactor thread — or drop it there if the socket closed."""
+        if not _is_open(proto):
             return False
+        try:
+            payload = json.dumps(op, allow_nan=False).encode("utf8")
+        except (TypeError, ValueError):  # not JSON, or NaN (the builders keep that out)
+            return False
+        from twisted.internet import reactor  # roslibpy's transport here is always twisted
+
+        reactor.callFromThread(self._write, proto, payload)
         return True
 
+    def _write(self, proto, payload: bytes) -> None:
+        # On the reactor thread: the state cannot change under us here.
+        from autobahn.exception import Disconnected
 
-def _sub_id(topic: str) -> str:
-    return f"telesim:subscribe:{topic}"
+        if not _is_open(proto):
+            self.unsent += 1
+            return
+        try:
+            proto.sendMessage(payload, isBinary=False)
+        except Disconnected:  # closed between the look and the write: the status says so
+            self.unsent += 1
 
 
-def _adv_id(topic: str) -> str:
-    return f"telesim:advertise:{topic}"
+def _is_open(proto) -> bool:
+    return getattr(proto, "state", None) in (None, getattr(proto, "STATE_OPEN", None))
 
 
 def _start_reactor(ros) -> None:

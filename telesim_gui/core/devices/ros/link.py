@@ -6,12 +6,17 @@ from __future__ import annotations
 
 import threading
 
+from telesim_gui.core.devices.device_thread import DeviceThread
 from telesim_gui.core.devices.ros.bridge import MessageCallback, RosBridge, StateListener, acquire
+from telesim_gui.core.devices.ros.bridge_word import Refusal
 
 
 class BridgeLink:
     """One driver's hold on a shared bridge: what it subscribed and advertised, all undone by
-    close() while the bridge stays up for the other drivers."""
+    close() while the bridge stays up for the other drivers.
+
+    rosbridge's refusals of this driver's own topics reach the driver as state "refused" with a
+    sentence naming the topic (and are kept in `refused`, topic -> sentence)."""
 
     def __init__(self, host: str, port: int, on_state: StateListener) -> None:
         self.host, self.port = host, port
@@ -19,6 +24,8 @@ class BridgeLink:
         self.bridge: RosBridge | None = None
         self._subs: list[object] = []
         self._advertised: list[str] = []
+        self._topics: set[str] = set()
+        self.refused: dict[str, str] = {}
 
     @property
     def is_open(self) -> bool:
@@ -27,15 +34,34 @@ class BridgeLink:
     def open(self) -> None:
         """Acquire the bridge (ImportError if roslibpy is missing); state changes follow."""
         if self.bridge is None:
+            self.refused = {}
             self.bridge = acquire(self.host, self.port)
+            self.bridge.add_refusal_listener(self._on_refusal)
             self.bridge.add_listener(self._on_state)
+
+    def _on_refusal(self, refusal: Refusal, sentence: str) -> None:
+        if refusal.topic in self._topics:
+            self.refused[refusal.topic] = sentence
+            self._on_state("refused", sentence)
+
+    def never_connected(self) -> str | None:
+        """Why the bridge has not answered since open(), once its connect timeout has passed;
+        None once it connected (or while it may still)."""
+        bridge = self.bridge
+        return None if bridge is None or bridge.ever_connected else bridge.error
+
+    def first_failure(self) -> str | None:
+        """The bridge that never answered, else the first topic it refused; None if neither."""
+        return self.never_connected() or next(iter(self.refused.values()), None)
 
     def subscribe(self, topic: str, msg_type: str | None, callback: MessageCallback) -> None:
         assert self.bridge is not None
+        self._topics.add(topic)
         self._subs.append(self.bridge.subscribe(topic, msg_type, callback))
 
     def advertise(self, topic: str, msg_type: str) -> None:
         assert self.bridge is not None
+        self._topics.add(topic)
         self.bridge.advertise(topic, msg_type)
         self._advertised.append(topic)
 
@@ -48,12 +74,14 @@ class BridgeLink:
         if bridge is None:
             return
         bridge.remove_listener(self._on_state)
+        bridge.remove_listener(self._on_refusal)  # type: ignore[arg-type]
         for sub in self._subs:
             bridge.unsubscribe(sub)
         for topic in self._advertised:
             bridge.unadvertise(topic)
         self._subs.clear()
         self._advertised.clear()
+        self._topics.clear()
         bridge.release()
 
 
@@ -72,26 +100,16 @@ def open_link(driver, host: str, port: int, on_bridge) -> BridgeLink:
     return link
 
 
-class Worker:
+class Worker(DeviceThread):
     """A driver's own publishing thread: woken when there is work, stopped promptly. The ROS
     output and Baxter's gripper each run one beside their link to the bridge."""
 
     def __init__(self) -> None:
+        super().__init__()
         self.wake = threading.Event()
-        self.stopping = threading.Event()
-        self._thread: threading.Thread | None = None
 
-    def start(self, target, name: str) -> None:
-        self.stopping.clear()
-        self._thread = threading.Thread(target=target, name=name, daemon=True)
-        self._thread.start()
-
-    def stop(self, timeout: float = 1.0) -> None:
-        self.stopping.set()
-        self.wake.set()
-        if self._thread is not None:
-            self._thread.join(timeout=timeout)
-            self._thread = None
+    def stop(self, timeout: float = 1.0, wake=None) -> bool:
+        return super().stop(timeout, wake=self.wake.set)
 
 
 def close_link(driver) -> None:

@@ -69,7 +69,7 @@ class RosRobotOutput(RobotOutput):
                    controller=values.get("controller") or ros.controller,
                    topic=values.get("topic") or ros.command_topic,
                    states=values.get("states") or ros.joint_state_topic,
-                   rate_hz=values.get("rate_hz") or 100.0,
+                   rate_hz=values.get("rate_hz", 100.0),  # 0 is refused, not taken for the default
                    trajectory_time_s=ros.trajectory_time_s)
 
     def __init__(self, host: str, port: int, joint_names, controller: str = "forward_position",
@@ -118,6 +118,12 @@ class RosRobotOutput(RobotOutput):
         close_link(self)
         self._joints = {}
         self._set_state("disconnected")
+
+    @property
+    def never_connected(self) -> str | None:
+        """Why this has not worked since connect(): the bridge never answered (after its connect
+        timeout) or rosbridge refused one of its topics; None otherwise."""
+        return None if self._link is None else self._link.first_failure()
 
     def stop(self) -> None:
         # Remembered even while the bridge is down: it must not come back to a moving robot.

@@ -44,6 +44,10 @@ class ScriptedSource(PoseSource):
         self._set_state("connected")
 
     def close(self) -> None:
+        # A closed source hands out nothing: the pipeline must never steer from a dead device.
+        self.start = None
+        self._sample = None
+        self._index = -1
         self._set_state("disconnected")
 
     def sample_at(self, index: int) -> PoseSample:

@@ -10,7 +10,6 @@ false alarms, and a few phases lack a manual log, so every source rule has somet
 
 from __future__ import annotations
 
-import argparse
 import random
 from dataclasses import dataclass, field
 from datetime import datetime, timedelta, timezone
@@ -149,18 +148,3 @@ def write_synthetic_study(out_dir: Path, participants: int = 40, seed: int = 0, 
     study = synthesize_study(participants, seed=seed, **kwargs)
     return export_study(Path(out_dir), study.events, study.runs, study.answers)
 
-
-def main(argv: list[str] | None = None) -> int:
-    """`python -m telesim_gui.core.study.analysis.synthetic DIR`: a study to try `analyze` on."""
-    parser = argparse.ArgumentParser(description="Write a synthetic TELESIM study (events, sessions, questionnaire).")
-    parser.add_argument("out", type=Path, metavar="DIR")
-    parser.add_argument("--participants", type=int, default=40)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args(argv)
-    for path in write_synthetic_study(args.out, args.participants, args.seed):
-        print(f"wrote {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

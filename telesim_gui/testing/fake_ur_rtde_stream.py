@@ -1,7 +1,7 @@
-"""The UR controller stand-in of tests/support/fake_ur_rtde.py (no UR controller nor URSim can
-run here), with an RTDE output stream that can go quiet while both sockets stay open: a
-controller whose RTDE thread stalls, a switch that drops packets without resetting the
-connection, a cable pulled before TCP notices.
+"""The UR controller stand-in of fake_ur_rtde.py (no UR controller nor URSim can run here),
+with an RTDE output stream that can go quiet while both sockets stay open: a controller whose
+RTDE thread stalls, a switch that drops packets without resetting the connection, a cable pulled
+before TCP notices.
 
 What the client library does then is ur_rtde's: RTDEReceiveInterface reads the stream on a
 thread of its own into a RobotState, and every getter (getActualQ, getTimestamp, …) answers from
@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 import time
 
-from tests.support.fake_ur_rtde import FakeUrController, _Receive, make_modules
+from telesim_gui.testing.fake_ur_rtde import FakeUrController, _Receive, make_modules
 
 
 class StreamingUrController(FakeUrController):

@@ -16,12 +16,16 @@ deflection and buttons, unplug it or make open() fail.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.machinery
 import sys
 import threading
 import time
 import types
 from collections import namedtuple
+from collections.abc import Iterator
+
+from telesim_gui.testing.modules import patched_modules
 
 SpaceNavigator = namedtuple("SpaceNavigator", ["t", "x", "y", "z", "roll", "pitch", "yaw", "buttons"])
 
@@ -100,3 +104,10 @@ class FakeSpaceMouse:
 
 def install(monkeypatch, mouse: FakeSpaceMouse) -> None:
     monkeypatch.setitem(sys.modules, "pyspacemouse", mouse.module())
+
+
+@contextlib.contextmanager
+def installed(mouse: FakeSpaceMouse) -> Iterator[FakeSpaceMouse]:
+    """`install` for the length of a `with`, outside pytest's monkeypatch."""
+    with patched_modules({"pyspacemouse": mouse.module()}):
+        yield mouse

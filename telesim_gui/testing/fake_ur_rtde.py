@@ -33,14 +33,18 @@ the script (stopScript) removes the watchdog, as any program stop does on the co
 
 from __future__ import annotations
 
+import contextlib
 import importlib.machinery
 import sys
 import threading
 import time
 import types
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+
+from telesim_gui.testing.modules import patched_modules
 
 
 @dataclass(frozen=True)
@@ -309,3 +313,11 @@ def install(monkeypatch, ctl: FakeUrController) -> None:
     control, receive = make_modules(ctl)
     monkeypatch.setitem(sys.modules, "rtde_control", control)
     monkeypatch.setitem(sys.modules, "rtde_receive", receive)
+
+
+@contextlib.contextmanager
+def installed(ctl: FakeUrController) -> Iterator[FakeUrController]:
+    """`install` for the length of a `with`, outside pytest's monkeypatch."""
+    control, receive = make_modules(ctl)
+    with patched_modules({"rtde_control": control, "rtde_receive": receive}):
+        yield ctl

@@ -21,14 +21,18 @@ state, trigger and buttons; tests change them while the driver polls.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import importlib.machinery
 import sys
 import threading
 import types
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from telesim_gui.testing.modules import patched_modules
 
 VRApplication_Other, VRApplication_Scene, VRApplication_Overlay, VRApplication_Background = 0, 1, 2, 3
 TrackingUniverseSeated, TrackingUniverseStanding, TrackingUniverseRawAndUncalibrated = 0, 1, 2
@@ -159,86 +163,100 @@ class FakeSteamVR:
         vr.__spec__ = importlib.machinery.ModuleSpec("openvr", None)  # for importlib.util.find_spec
         room = self
 
-        class IVRSystem:
-            def getDeviceToAbsoluteTrackingPose(self, eOrigin, fPredictedSecondsToPhotonsFromNow, count):  # noqa: N802,N803
-                with room.lock:
-                    room.calls.append(("getDeviceToAbsoluteTrackingPose", eOrigin,
-                                       fPredictedSecondsToPhotonsFromNow, count))
-                    poses = (TrackedDevicePose_t * count)()
-                    for index, device in room.devices.items():
-                        if index >= count:
-                            continue
-                        pose = poses[index]
-                        pose.bDeviceIsConnected = device.connected
-                        pose.bPoseIsValid = device.connected and device.valid
-                        pose.eTrackingResult = device.result if device.connected else TrackingResult_Uninitialized
-                        for r in range(3):
-                            for c in range(4):
-                                pose.mDeviceToAbsoluteTracking.m[r][c] = device.matrix[r][c]
-                    return poses
-
-            def getTrackedDeviceClass(self, index):  # noqa: N802
-                with room.lock:
-                    device = room.devices.get(index)
-                    return TrackedDeviceClass_Invalid if device is None else device.device_class
-
-            def _device(self, index):
-                device = room.devices.get(index)
-                if device is None:
-                    raise error_code.TrackedProp_InvalidDevice(5, "")
-                return device
-
-            def getStringTrackedDeviceProperty(self, index, prop):  # noqa: N802
-                with room.lock:
-                    device = self._device(index)
-                    if prop != Prop_SerialNumber_String:
-                        raise error_code.TrackedProp_UnknownProperty(4, "")
-                    return device.serial
-
-            def getFloatTrackedDeviceProperty(self, index, prop):  # noqa: N802
-                with room.lock:
-                    device = self._device(index)
-                    if prop != Prop_DisplayFrequency_Float or device.display_hz is None:
-                        raise error_code.TrackedProp_ValueNotProvidedByDevice(7, "")
-                    return device.display_hz
-
-            def getInt32TrackedDeviceProperty(self, index, prop):  # noqa: N802
-                with room.lock:
-                    device = self._device(index)
-                    axis = prop - Prop_Axis0Type_Int32
-                    if not 0 <= axis < k_unControllerStateAxisCount:
-                        raise error_code.TrackedProp_UnknownProperty(4, "")
-                    return device.axis_types[axis]
-
-            def getControllerState(self, unControllerDeviceIndex):  # noqa: N802,N803
-                state = VRControllerState_t()
-                with room.lock:
-                    device = room.devices.get(unControllerDeviceIndex)
-                    if device is None or not device.connected or device.device_class != TrackedDeviceClass_Controller:
-                        return False, state
-                    state.ulButtonPressed = device.pressed
-                    for axis, kind in enumerate(device.axis_types):
-                        if kind == k_eControllerAxis_Trigger:
-                            state.rAxis[axis].x = device.trigger
-                    return True, state
-
         def init(applicationType, pStartupInfo=None):  # noqa: N803
             with room.lock:
                 room.calls.append(("init", applicationType))
                 if room.init_error is not None:
                     raise room.init_error
                 room.running = True
-            return IVRSystem()
+            return FakeIVRSystem(room)
 
         def shutdown():
             with room.lock:
                 room.calls.append(("shutdown",))
                 room.running = False
 
-        vr.init, vr.shutdown, vr.IVRSystem = init, shutdown, IVRSystem
+        vr.init, vr.shutdown, vr.IVRSystem = init, shutdown, FakeIVRSystem
         return vr
+
+
+
+class FakeIVRSystem:
+    """pyopenvr's IVRSystem, answering from a FakeSteamVR self.room."""
+
+    def __init__(self, room: FakeSteamVR) -> None:
+        self.room = room
+
+    def getDeviceToAbsoluteTrackingPose(self, eOrigin, fPredictedSecondsToPhotonsFromNow, count):  # noqa: N802,N803
+        with self.room.lock:
+            self.room.calls.append(("getDeviceToAbsoluteTrackingPose", eOrigin,
+                               fPredictedSecondsToPhotonsFromNow, count))
+            poses = (TrackedDevicePose_t * count)()
+            for index, device in self.room.devices.items():
+                if index >= count:
+                    continue
+                pose = poses[index]
+                pose.bDeviceIsConnected = device.connected
+                pose.bPoseIsValid = device.connected and device.valid
+                pose.eTrackingResult = device.result if device.connected else TrackingResult_Uninitialized
+                for r in range(3):
+                    for c in range(4):
+                        pose.mDeviceToAbsoluteTracking.m[r][c] = device.matrix[r][c]
+            return poses
+
+    def getTrackedDeviceClass(self, index):  # noqa: N802
+        with self.room.lock:
+            device = self.room.devices.get(index)
+            return TrackedDeviceClass_Invalid if device is None else device.device_class
+
+    def _device(self, index):
+        device = self.room.devices.get(index)
+        if device is None:
+            raise error_code.TrackedProp_InvalidDevice(5, "")
+        return device
+
+    def getStringTrackedDeviceProperty(self, index, prop):  # noqa: N802
+        with self.room.lock:
+            device = self._device(index)
+            if prop != Prop_SerialNumber_String:
+                raise error_code.TrackedProp_UnknownProperty(4, "")
+            return device.serial
+
+    def getFloatTrackedDeviceProperty(self, index, prop):  # noqa: N802
+        with self.room.lock:
+            device = self._device(index)
+            if prop != Prop_DisplayFrequency_Float or device.display_hz is None:
+                raise error_code.TrackedProp_ValueNotProvidedByDevice(7, "")
+            return device.display_hz
+
+    def getInt32TrackedDeviceProperty(self, index, prop):  # noqa: N802
+        with self.room.lock:
+            device = self._device(index)
+            axis = prop - Prop_Axis0Type_Int32
+            if not 0 <= axis < k_unControllerStateAxisCount:
+                raise error_code.TrackedProp_UnknownProperty(4, "")
+            return device.axis_types[axis]
+
+    def getControllerState(self, unControllerDeviceIndex):  # noqa: N802,N803
+        state = VRControllerState_t()
+        with self.room.lock:
+            device = self.room.devices.get(unControllerDeviceIndex)
+            if device is None or not device.connected or device.device_class != TrackedDeviceClass_Controller:
+                return False, state
+            state.ulButtonPressed = device.pressed
+            for axis, kind in enumerate(device.axis_types):
+                if kind == k_eControllerAxis_Trigger:
+                    state.rAxis[axis].x = device.trigger
+            return True, state
 
 
 def install(monkeypatch, room: FakeSteamVR) -> None:
     monkeypatch.setitem(sys.modules, "openvr", room.module())
     monkeypatch.setitem(sys.modules, "openvr.error_code", error_code)
+
+
+@contextlib.contextmanager
+def installed(room: FakeSteamVR) -> Iterator[FakeSteamVR]:
+    """`install` for the length of a `with`, outside pytest's monkeypatch."""
+    with patched_modules({"openvr": room.module(), "openvr.error_code": error_code}):
+        yield room

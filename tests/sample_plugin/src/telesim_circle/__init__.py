@@ -1,0 +1,1 @@
+"""A sample telesim-gui plug-in: the `circle` pose source (telesim_circle.source)."""
