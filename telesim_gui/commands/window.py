@@ -3,15 +3,28 @@ subcommand) and `telesim-gui replay`."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import os
+import sys
+from pathlib import Path
+
 from telesim_gui.commands.common import bad
 
 AUTOPILOT = "autopilot"
+# Qt platforms that need no display server (the tests' offscreen, a framebuffer, a VNC server).
+HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "linuxfb", "eglfs")
+NO_DISPLAY_HINT = ("run it in a desktop session, under a virtual X server (xvfb-run telesim-gui), "
+                   "or with QT_QPA_PLATFORM=offscreen for screenshots")
 
 
 def gui(args) -> int:
     refused = refuse_autopilot_on_a_real_robot(args.gui_source, args.gui_output, args.allow_real_robot)
     if refused:
         return bad([refused])
+    no_display = display_problem()
+    if no_display:
+        return bad([no_display])
     from telesim_gui.ui.app import run_gui
 
     devices = {kind: spec for kind, spec in (("source", args.gui_source), ("output", args.gui_output),
@@ -21,6 +34,9 @@ def gui(args) -> int:
 
 
 def replay(args) -> int:
+    no_display = display_problem()
+    if no_display:
+        return bad([no_display])
     from telesim_gui.ui.replay.app import run_replay
 
     return run_replay(args.recording, quit_after=args.replay_quit_after or args.quit_after,
@@ -47,3 +63,61 @@ def refuse_autopilot_on_a_real_robot(source: str | None, output: str | None, all
         return None
     return (f"--source autopilot: the autopilot would drive a real robot ({output}); "
             "give --allow-real-robot if that is meant")
+
+
+def display_problem(env=None, platform: str = sys.platform) -> str | None:
+    """Why no window can be opened here, in one line, or None if a display is there.
+
+    Checked before Qt is loaded: without a display, Qt's xcb plugin aborts the process (exit 134)
+    with a message of its own ("Reinstalling the application may fix this problem"), which sends
+    an experimenter looking for the wrong fault. Only Linux is checked (macOS and Windows always
+    have their window system)."""
+    env = os.environ if env is None else env
+    if not platform.startswith("linux"):
+        return None
+    chosen = env.get("QT_QPA_PLATFORM", "").split(":")[0].strip().lower()
+    if chosen in HEADLESS_PLATFORMS:
+        return None
+    display, wayland = env.get("DISPLAY", ""), _wayland_socket(env)
+    if chosen == "wayland":
+        return None if wayland else f"no Wayland display (WAYLAND_DISPLAY is unset): {NO_DISPLAY_HINT}"
+    if chosen not in ("", "xcb"):
+        return None  # a platform of the user's choosing: Qt says what it lacks
+    if not display:
+        if chosen == "" and wayland:
+            return None
+        return f"no display to open the window on (DISPLAY and WAYLAND_DISPLAY are unset): {NO_DISPLAY_HINT}"
+    if chosen == "" and wayland:
+        return None  # Qt may use Wayland; X is not needed
+    return _x_problem(display)
+
+
+def _wayland_socket(env) -> bool:
+    name = env.get("WAYLAND_DISPLAY", "")
+    if not name:
+        return False
+    runtime = env.get("XDG_RUNTIME_DIR", "")
+    path = Path(name) if os.path.isabs(name) else Path(runtime or "/nonexistent") / name
+    return path.exists() or not runtime  # without XDG_RUNTIME_DIR we cannot tell: let Qt try
+
+
+def _x_problem(display: str) -> str | None:
+    """The X server named by DISPLAY, and the library Qt's xcb plugin cannot start without."""
+    if ctypes.util.find_library("xcb-cursor") is None:
+        return ("the X11 library libxcb-cursor is missing, which Qt needs to open a window: install it "
+                "(Debian/Ubuntu: apt-get install libxcb-cursor0)")
+    x11 = ctypes.util.find_library("X11")
+    if x11 is None:
+        return None  # cannot ask the server without Xlib: Qt will
+    try:
+        xlib = ctypes.CDLL(x11)
+        xlib.XOpenDisplay.restype = ctypes.c_void_p
+        xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
+        xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
+        opened = xlib.XOpenDisplay(display.encode())
+    except (OSError, AttributeError):
+        return None
+    if not opened:
+        return f"cannot open the X display {display!r} (DISPLAY): is the X server running? {NO_DISPLAY_HINT}"
+    xlib.XCloseDisplay(opened)
+    return None

@@ -24,6 +24,7 @@ class AppSettings:
     window_geometry: str = ""  # base64 from QMainWindow.saveGeometry(), opaque here
     window_state: str = ""  # base64 from QMainWindow.saveState()
     view: str = ""
+    first_run_seen: bool = False  # the twin view's getting-started card was shown (ui/first_run_overlay.py)
     extra: dict = field(default_factory=dict)
 
     @staticmethod

@@ -98,18 +98,24 @@ def _build_gl(profile, urdf_path):
     import moderngl
 
     from telesim_gui.core.twin.world import TwinWorld
+    from telesim_gui.render.gl.draw_model import drawing_urdf
     from telesim_gui.render.gl.meshes import MeshUnavailable
     from telesim_gui.render.gl.scene import GLScene
 
-    with CapturedOutput():  # URDF warnings
-        world = TwinWorld(profile, urdf_path, decor=True, visuals=True)
+    world = None
     try:
+        # The twin with its visual meshes as the decimated copies drawn: PyBullet would parse
+        # and keep the full COLLADA files only to report their names (gl/draw_model.py).
+        drawn = drawing_urdf(urdf_path, profile.view.triangle_budget)
+        with CapturedOutput():  # URDF warnings
+            world = TwinWorld(profile, drawn, decor=True, visuals=True)
         return world, GLScene(world.cid, budget=profile.view.triangle_budget)
     except MeshUnavailable as exc:
         why = str(exc)
     except moderngl.Error as exc:
         why = f"OpenGL error: {exc}"
-    world.close()
+    if world is not None:
+        world.close()
     return None, why
 
 

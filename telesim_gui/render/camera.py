@@ -74,15 +74,49 @@ def frame_box(lo, hi, yaw: float, pitch: float, fov: float, aspect: float) -> Ca
                       fov, near=max(0.01, (distance - radius) * 0.2), far=distance + radius * 4 + 1.0)
 
 
-def _scene_box(profile: RobotProfile) -> tuple[np.ndarray, np.ndarray]:
-    """Table, the workspace the arm may reach and the robot's base: what a whole-scene view shows."""
-    table = profile.task.table
-    half = np.asarray(table.size) / 2
-    base = np.asarray(profile.model.base.xyz, float)
-    ws = profile.safety.workspace
-    lo = np.minimum.reduce([np.asarray(table.center) - half, np.asarray(ws.min), base - 0.15])
-    hi = np.maximum.reduce([np.asarray(table.center) + half, np.asarray(ws.max), base + 0.15])
-    return lo, hi
+def frame_points(points, yaw: float, pitch: float, fov: float, aspect: float) -> CameraView:
+    """A view at this yaw/pitch as close as it can be with every point in the picture, aimed so
+    they sit in its middle.
+
+    frame_box aims at a box's centre and fits its eight corners, most of them empty air: the
+    UR3's default view spent half its picture on that, and the arm came out small. Here the
+    target slides until the points' projected extent is centred, and the distance shrinks
+    until that extent fills the picture (a few passes: perspective makes it nonlinear).
+    """
+    pts = np.asarray(points, float)
+    right, up, forward = _axes(yaw, pitch)
+    tan_v = math.tan(math.radians(fov) / 2)
+    tan_h = tan_v * aspect
+    start = frame_box(pts.min(axis=0), pts.max(axis=0), yaw, pitch, fov, aspect)
+    target, distance = np.asarray(start.target, float), start.distance / _MARGIN
+    for _ in range(30):
+        rel = pts - (target - distance * forward)
+        depth = np.maximum(rel @ forward, 1e-3)
+        x, y = rel @ right / (depth * tan_h), rel @ up / (depth * tan_v)  # -1..1 across the picture
+        target = target + right * (x.max() + x.min()) / 2 * distance * tan_h \
+            + up * (y.max() + y.min()) / 2 * distance * tan_v
+        extent = max((x.max() - x.min()) / 2, (y.max() - y.min()) / 2)
+        distance *= 1.0 + (extent - 1.0) * 0.7  # damped: an overshoot would put points behind
+    distance = max(distance, MIN_DISTANCE) * _MARGIN
+    radius = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) / 2
+    return CameraView(tuple(float(c) for c in target), float(distance), float(yaw), float(pitch), fov,
+                      near=max(0.01, (distance - radius) * 0.2), far=distance + radius * 4 + 1.0)
+
+
+def _task_points(profile: RobotProfile) -> np.ndarray:
+    """What the default views must show: the table top's corners, the cubes and the tower's
+    place on it, and the robot from its base up to the top of the space its tool may reach."""
+    task = profile.task
+    table = task.table
+    (cx, cy, _), (sx, sy, _) = table.center, table.size
+    top, cube = table.top_z, task.cube_size
+    points = [(cx + i * sx / 2, cy + j * sy / 2, top) for i in (-1, 1) for j in (-1, 1)]
+    points += [(*c.xy, top + cube) for c in task.cubes]
+    points.append((*task.target.xy, top + cube * len(task.cubes)))  # the finished tower
+    bx, by, bz = profile.model.base.xyz
+    reach_top = max(profile.safety.workspace.max[2], top + cube * len(task.cubes))
+    points += [(bx + i * 0.15, by + j * 0.15, z) for i in (-1, 1) for j in (-1, 1) for z in (bz, reach_top)]
+    return np.array(points, float)
 
 
 def _towards_table(profile: RobotProfile) -> np.ndarray:
@@ -109,13 +143,13 @@ def preset(profile: RobotProfile, name: str = DEFAULT_PRESET, aspect: float = 4 
         lo, hi = np.asarray(table.center) - half, np.asarray(table.center) + half
         hi[2] = table.top_z + profile.task.cube_size
         return frame_box(lo, hi, yaw_looking_along(d), -90.0, 50.0, aspect)
-    lo, hi = _scene_box(profile)
+    points = _task_points(profile)
     if name == "front":
-        return frame_box(lo, hi, facing_robot, -15.0, 50.0, aspect)
+        return frame_points(points, facing_robot, -15.0, 50.0, aspect)
     if name == "side":
-        return frame_box(lo, hi, facing_robot + 90.0, -10.0, 50.0, aspect)
+        return frame_points(points, facing_robot + 90.0, -10.0, 50.0, aspect)
     # A 3/4 view from in front of the robot and to one side, looking down on the table.
-    return frame_box(lo, hi, facing_robot + 45.0, -30.0, 60.0, aspect)
+    return frame_points(points, facing_robot + 45.0, -30.0, 60.0, aspect)
 
 
 def presets(profile: RobotProfile, aspect: float = 4 / 3) -> dict[str, CameraView]:

@@ -194,6 +194,10 @@ class _Loop:
     def run(self, kind: str, detail: str) -> None:
         parent = parent_process()
         waitables = [self.commands] + ([parent.sentinel] if parent is not None else [])
+        # The window asks for its view's size while the world is being built: the first picture
+        # is drawn at that size, not at the starting one (and is not replaced a moment later).
+        if self.drain() is None:
+            return
         self.render()
         self.reports.send(Ready(kind, detail, self.views[MAIN]))
         due = time.monotonic() + self.period

@@ -5,13 +5,19 @@ the twin moves every cycle and the renderer has a new scene to draw all the time
 painted frames per second, event-loop stall p99/max, the pipeline's rate and cycle p99 while the
 GUI runs, resident memory (the app plus its renderer process), and — in the same run, for the
 same scene and size — the frame rates the app's renderer and TinyRenderer give with no frame cap.
+Before all that it times the window's start, cold (in an empty cache folder) and warm (the same
+folder again): to a ready pipeline and to the first painted frame.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import QElapsedTimer, QTimer
@@ -26,6 +32,7 @@ PROBE_MS = 5  # the stall probe's period: a gap beyond it is time the event loop
 READY_TIMEOUT_S = 120
 COMPARE_SECONDS = 6.0
 UNCAPPED_FPS = 1000.0
+CACHE_ENV = "TELESIM_CACHE_DIR"  # core/paths.py reads it for user_cache_dir()
 
 
 def _rss_mb(pid: int | str = "self") -> float:
@@ -193,20 +200,70 @@ def _compare_uncapped(app: QApplication, window: MainWindow, say) -> dict:
     return {"uncapped": own, "tiny": tiny, "speedup_vs_tiny": speedup}
 
 
+@contextlib.contextmanager
+def _empty_cache():
+    """An empty cache folder for this process and the ones it spawns, removed afterwards: a cold
+    start without throwing away the user's own cache."""
+    saved = os.environ.get(CACHE_ENV)
+    folder = tempfile.mkdtemp(prefix="telesim-bench-cache-")
+    os.environ[CACHE_ENV] = folder
+    try:
+        yield Path(folder)
+    finally:
+        if saved is None:
+            os.environ.pop(CACHE_ENV, None)
+        else:
+            os.environ[CACHE_ENV] = saved
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _open_timed(app: QApplication, robot: str | None, renderer: str) -> tuple[MainWindow, dict]:
+    """A window opened on the profile, and how long it took (s) to a ready pipeline and to the
+    first frame painted in the twin view, from just before the window was made."""
+    t0 = time.monotonic()
+    window = MainWindow(robot=robot, renderer=renderer, remember=False)
+    window.show()
+    seen: dict[str, float] = {}
+
+    def done() -> bool:
+        now = time.monotonic() - t0
+        controller = window.controller
+        if controller is None:
+            return True  # the profile did not open: _drive says why
+        if "pipeline_ready" not in seen and controller.pid is not None:
+            seen["pipeline_ready"] = now
+        if "first_frame" not in seen and window.twin_view.painted_frames > 0:
+            seen["first_frame"] = now
+        return len(seen) == 2 or bool(controller.error) or bool(window.renderer and window.renderer.error)
+
+    _spin(app, READY_TIMEOUT_S, done)
+    nan = float("nan")  # did not get there: _drive says why
+    return window, {"pipeline_ready": seen.get("pipeline_ready", nan), "first_frame": seen.get("first_frame", nan)}
+
+
+def _close(app: QApplication, window: MainWindow) -> None:
+    window.close()
+    app.processEvents()
+
+
 def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "auto", script: str = "figure8",
               progress=None) -> dict:
     app = QApplication.instance() or QApplication(sys.argv[:1])
     say = progress or (lambda _m: None)
-    window = MainWindow(robot=robot, renderer=renderer, remember=False)
-    window.show()
-    try:
-        _drive(app, window, script, say)
-        result = _measure(app, window, seconds, say)
-        result.update(_compare_uncapped(app, window, say))
-        return result
-    finally:
-        window.close()
-        app.processEvents()
+    with _empty_cache():
+        say("starting cold (empty cache)")
+        window, cold = _open_timed(app, robot, renderer)
+        _close(app, window)
+        say("starting warm")
+        window, warm = _open_timed(app, robot, renderer)
+        try:
+            _drive(app, window, script, say)
+            result = _measure(app, window, seconds, say)
+            result["startup_s"] = {"cold": cold, "warm": warm}
+            result.update(_compare_uncapped(app, window, say))
+            return result
+        finally:
+            _close(app, window)
 
 
 def format_bench_gui(r: dict) -> str:
@@ -221,6 +278,8 @@ def format_bench_gui(r: dict) -> str:
         f"{r['rss_mb']['renderer']:.0f} + pipeline {r['rss_mb']['pipeline']:.0f})",
         f"  CPU (% of one core): window {r['cpu_pct']['window']:.0f}, renderer {r['cpu_pct']['renderer']:.0f}, "
         f"pipeline {r['cpu_pct']['pipeline']:.0f}",
+        "  start (s): pipeline ready {cold[pipeline_ready]:.1f} cold, {warm[pipeline_ready]:.1f} warm; "
+        "first frame {cold[first_frame]:.1f} cold, {warm[first_frame]:.1f} warm".format(**r["startup_s"]),
         f"  same scene, no frame cap: {r['uncapped'].get('fps', float('nan')):.1f} fps with {r['renderer']}, "
         f"{r['tiny'].get('fps', float('nan')):.1f} fps with TinyRenderer → {r['speedup_vs_tiny']:.1f}×",
     ])

@@ -20,9 +20,13 @@ from telesim_gui.core.config.registry import list_profiles
 from telesim_gui.core.teleop.commands import CalibrateOrigin, GoHome
 from telesim_gui.core.teleop.requests import Post, ResetCubes, SetEngaged
 from telesim_gui.render import camera
-from telesim_gui.ui.confirm import confirm_if_live
 from telesim_gui.ui.estop_button import EStopButton
+from telesim_gui.ui.first_run_overlay import FirstRunOverlay
+from telesim_gui.ui.key_help import KeyHelp
 from telesim_gui.ui.pipeline_calls import estop_latched, gone, submit
+from telesim_gui.ui.robot_switch import RobotSwitch
+
+NO_ROBOT = "none"  # the Robot box before a profile opened, or when the one asked for is invalid
 
 
 def add_action(window, text: str, keys, slot, *, checkable=False, tip="") -> QAction:
@@ -46,8 +50,13 @@ def _combo(name: str) -> QComboBox:
 
 class WindowControls:
     def __init__(self, window):
+        """Built once the window's twin view and settings exist (before its docks)."""
         self.window = window
+        self.robot_switch = RobotSwitch(window)
+        self.key_help: KeyHelp | None = None  # made on the first F1
         self.toolbar = self._build()
+        # What to press first, over the twin view (the view is built before the controls).
+        window.first_run = FirstRunOverlay(window.twin_view, window)
 
     def say(self, text: str, ms: int = 4000) -> None:
         self.window.statusBar().showMessage(text, ms)
@@ -64,6 +73,8 @@ class WindowControls:
             for variant in (None, *entry.variants):
                 label = entry.name if variant is None else f"{entry.name}:{variant}"
                 w.profile_box.addItem(label, label)
+        w.profile_box.setPlaceholderText(NO_ROBOT)
+        w.profile_box.setCurrentIndex(-1)  # names no robot until one has opened (show_profile)
         w.profile_box.activated.connect(lambda i: self.choose_profile(w.profile_box.itemData(i)))
         bar.addWidget(w.profile_box)
         bar.addWidget(QLabel("  View "))
@@ -101,29 +112,42 @@ class WindowControls:
         w.second_view_action = add_action(w, "Second view", "V", w.toggle_second_view, checkable=True,
                                           tip="Show the bird's-eye view beside the main one")
         bar.addAction(w.second_view_action)
+        w.key_help_action = add_action(w, "Keyboard help", ["F1", "?"], self.toggle_key_help,
+                                       tip="List every key of the window")
         return bar
+
+    def toggle_key_help(self) -> None:
+        if self.key_help is None:
+            self.key_help = KeyHelp(self.window)
+        self.key_help.toggle()
 
     # --- the robot ---------------------------------------------------------------------------
     def choose_profile(self, label: str) -> None:
-        """The Robot box chose `label`: open it, after asking while a device is live."""
+        """The Robot box chose `label`: open it, after asking while a device is live and offering
+        to save the docks' unsaved edits (ui/robot_switch.py)."""
         w = self.window
-        current = w.session.loaded.label if w.session is not None else None
-        self.show_profile(current)  # the box names what is open until the switch happens
-        if label == current:
-            return
-        confirm_if_live(w, w.controller, f"Switch the robot to {label}? The pipeline and the renderer "
-                        "restart on it", lambda: w.open_profile(label))
+        self.show_profile(self.robot_switch.current())  # the box names what is open until the switch
+        self.robot_switch.request(label)
         w.twin_view.setFocus()
 
     def show_profile(self, label: str | None) -> None:
+        """The box names `label`; None: no robot is open (the problems page, or none yet)."""
         box = self.window.profile_box
         if label is None:
+            box.setPlaceholderText(NO_ROBOT)
+            box.setCurrentIndex(-1)
             return
         index = box.findData(label)
         if index < 0:
             box.addItem(label, label)
             index = box.count() - 1
         box.setCurrentIndex(index)
+
+    def show_invalid(self, ref: str) -> None:
+        """`ref` could not be opened: the box claims no robot, it names the one with problems."""
+        box = self.window.profile_box
+        box.setCurrentIndex(-1)
+        box.setPlaceholderText(f"{ref} (invalid)")
 
     # --- engage and E-stop -------------------------------------------------------------------
     def engage_toggled(self, on: bool) -> None:

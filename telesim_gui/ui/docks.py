@@ -33,10 +33,14 @@ class Docks:
         self.panels: dict[str, object] = {}
 
     def apply_default_sizes(self) -> None:
-        """Side columns and the plot strip sized so the twin view keeps its 640×480 (once the
+        """Side columns and the plot strip sized so the twin view stays the largest part (once the
         window is shown: Qt ignores dock sizes before that)."""
         w = self.window
-        w.resizeDocks([self.docks["connection"], self.docks["safety"]], [300, 330], Qt.Orientation.Horizontal)
+        # On a large screen the side columns take a share of the width, so the plane table
+        # shows more of its columns; on a laptop they stay at what their panels need.
+        side = max(300, round(w.width() * 0.2))
+        w.resizeDocks([self.docks["connection"], self.docks["safety"]], [side, max(330, side + 60)],
+                      Qt.Orientation.Horizontal)
         w.resizeDocks([self.docks["plots"]], [170], Qt.Orientation.Vertical)
 
     def add_second_view(self, view) -> None:
@@ -52,10 +56,7 @@ class Docks:
         conditions open other robots), so its panel is not rebuilt with the others."""
         dock = QDockWidget("Study", self.window)
         dock.setObjectName("dock-study")
-        scroll = QScrollArea()  # the panel is taller than a laptop's dock column
-        scroll.setWidgetResizable(True)
-        scroll.setWidget(panel)
-        dock.setWidget(scroll)
+        dock.setWidget(vertical_scroll(panel))  # the panel is taller than a laptop's dock column
         self.window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, dock)
         self.window.tabifyDockWidget(self.docks["gripper"], dock)
         self.docks["safety"].raise_()
@@ -64,13 +65,10 @@ class Docks:
     def attach(self, controller) -> None:
         self.detach()
         for key, panel in build_panels(controller).items():
-            if key == "connection":
-                # A source and two outputs, each with its driver's form: taller than a laptop's
-                # column, and it must not push the twin view smaller.
-                scroll = QScrollArea()
-                scroll.setWidgetResizable(True)
-                scroll.setWidget(panel)
-                self.docks[key].setWidget(scroll)
+            if key != "plots":
+                # A source and two outputs with their drivers' forms, the safety limits: taller
+                # than a laptop's column, and they must not push the twin view smaller.
+                self.docks[key].setWidget(vertical_scroll(panel))
             else:
                 self.docks[key].setWidget(panel)
             self.panels[key] = panel
@@ -86,6 +84,18 @@ class Docks:
             if holder is not panel:  # the scroll area around it
                 holder.deleteLater()
         self.panels = {}
+
+
+def vertical_scroll(panel) -> QScrollArea:
+    """`panel` in a scroll area that scrolls up and down only, and is never narrower than the
+    panel: scrolled sideways, a dock hid its list boxes' arrows and the ends of its lines."""
+    scroll = QScrollArea()
+    scroll.setWidgetResizable(True)
+    scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+    scroll.setWidget(panel)
+    bar = scroll.verticalScrollBar().sizeHint().width()
+    scroll.setMinimumWidth(panel.minimumSizeHint().width() + bar + 2 * scroll.frameWidth())
+    return scroll
 
 
 def build_panels(controller) -> dict:

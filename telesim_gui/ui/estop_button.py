@@ -1,4 +1,9 @@
-"""The E-stop button: big, red, always visible; shows LATCHED until reset."""
+"""The E-stop button: big, red, always visible; shows LATCHED until reset.
+
+Its size never changes: a button that grew when it latched pushed the toolbar's last actions
+("Open recording") into the overflow menu, and a control that jumps under the hand is one an
+operator misses. It is sized once for the wider of its two faces.
+"""
 
 from __future__ import annotations
 
@@ -15,11 +20,19 @@ class EStopButton(QPushButton):
     def __init__(self, parent=None):
         super().__init__("E-STOP", parent)
         self.setObjectName("estop-button")
-        self.setMinimumHeight(48)
+        self._fix_size()
         self.setToolTip("Stop every output at once; latches until reset (Ctrl+R). Keys: Esc anywhere in "
                         "the window, its questions and dialogs included; Space anywhere except while "
                         "typing in a text field (there it types a space)")
         self.show_latched(False)
+
+    def _fix_size(self) -> None:
+        hints = []
+        for latched in (False, True):
+            self.show_latched(latched)
+            self.ensurePolished()  # the style sheet's padding and font count in the hint
+            hints.append(self.sizeHint())
+        self.setFixedSize(max(h.width() for h in hints), max(48, *(h.height() for h in hints)))
 
     def show_latched(self, latched: bool) -> None:
         self.setText("E-STOP LATCHED" if latched else "E-STOP")

@@ -31,11 +31,13 @@ from telesim_gui.core.twin.profile_checks import load_checked_profile
 from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
+from telesim_gui.ui import render_fit, window_geometry
 from telesim_gui.ui.controls import WindowControls
 from telesim_gui.ui.docks import Docks
-from telesim_gui.ui.input_guard_filter import KEY_HELP, InputGuard
+from telesim_gui.ui.input_guard_filter import InputGuard
+from telesim_gui.ui.panels.widgets import ElidedLabel
 from telesim_gui.ui.pipeline_calls import fire
-from telesim_gui.ui.pipeline_health import PipelineBanner, PipelineWatch
+from telesim_gui.ui.pipeline_health import PipelineBanner, PipelineWatch, pipeline_text
 from telesim_gui.ui.problems_view import ProblemsView
 from telesim_gui.ui.renderer_health import RendererWatch
 from telesim_gui.ui.study.window_link import WindowStudy
@@ -46,7 +48,7 @@ from telesim_gui.ui.virtual_keys import HELP, handle_key
 from telesim_gui.ui.window_recording import WindowRecording
 from telesim_gui.ui.window_state import StateMirror
 
-RENDER_SIZE = (640, 480)
+RENDER_SIZE = (640, 480)  # the first picture; then this many pixels at the view's aspect (ui/render_fit.py)
 SECOND_SIZE = (320, 240)  # the second view: the study's bird's-eye view, smaller, every other frame
 RENDER_MAX_FPS = 60
 FEED_MS = 16  # how often the twin view's state follows the pipeline (the renderer caps its rate)
@@ -61,7 +63,6 @@ class MainWindow(QMainWindow):
         to connect once the pipeline is up (the command line's --source, --output, --gripper)."""
         super().__init__()
         self.setWindowTitle("TELESIM-GUI")
-        self.resize(1280, 800)
         self.prefer_renderer = renderer
         self.start_devices = dict(devices or {})
         self.remember = remember
@@ -90,6 +91,10 @@ class MainWindow(QMainWindow):
         self.second_view = TwinView()
         self.second_view.setObjectName("second-view")
         self.docks.add_second_view(self.second_view)
+        for view, pixels, fit in ((self.twin_view, RENDER_SIZE, render_fit.fit_main),
+                                  (self.second_view, SECOND_SIZE, render_fit.fit_second)):
+            view.render_pixels = pixels[0] * pixels[1]
+            view.render_size_wanted.connect(lambda w, h, fit=fit: fit(self, w, h))
         self._build_study()
         self.pipeline_watch = PipelineWatch(self, self.banner)
         self.renderer_watch = RendererWatch(self)
@@ -123,11 +128,11 @@ class MainWindow(QMainWindow):
         self.state_label = QLabel()
         self.state_label.setObjectName("state-label")
         self.pipeline_label = QLabel()
-        self.renderer_label = QLabel("Renderer: starting…")
+        self.renderer_label = ElidedLabel("Renderer: starting…")  # a long description must not widen the window
         self.fps_label = QLabel()
         for widget in (self.robot_label, self.state_label, self.pipeline_label, self.renderer_label, self.fps_label):
             self.statusBar().addPermanentWidget(widget)
-        self.statusBar().showMessage(f"{HELP} · {KEY_HELP}", 15_000)
+        self.statusBar().showMessage(HELP, 15_000)
 
     # --- profile ------------------------------------------------------------------------------
     def open_profile(self, ref: str) -> bool:
@@ -141,6 +146,7 @@ class MainWindow(QMainWindow):
             self.problems_view.show_problems(ref, self.problems)
             self.stack.setCurrentWidget(self.problems_view)
             self.robot_label.setText(f"Robot: {ref} (invalid)")
+            self.controls.show_invalid(ref)
             self.renderer_label.setText("Renderer: none")
             return False
         finally:
@@ -169,7 +175,9 @@ class MainWindow(QMainWindow):
     def start_renderer(self, views: dict | None = None) -> None:
         """A renderer process for the open profile, wired to the twin and the views. `views`:
         {"main"|"second": CameraView} to keep (a restart); else the chosen preset."""
-        self.renderer = start_renderer(self.session, self.twin_view, RENDER_SIZE, prefer=self.prefer_renderer,
+        # At the view's own aspect once it is laid out (no letterbox), RENDER_SIZE's pixel count.
+        size = self.twin_view.wanted_render_size() if self.twin_view.isVisible() else RENDER_SIZE
+        self.renderer = start_renderer(self.session, self.twin_view, size, prefer=self.prefer_renderer,
                                        # Draw only when the twin or the camera changed: a static
                                        # scene must not keep a core busy (2-core lab PCs).
                                        max_fps=RENDER_MAX_FPS, on_change_only=True)
@@ -228,7 +236,8 @@ class MainWindow(QMainWindow):
     # --- actions ------------------------------------------------------------------------------
     def set_view(self, name: str) -> None:
         if self.session is not None and self.renderer is not None and name:
-            self.renderer.set_camera(camera.preset(self.session.profile, name, RENDER_SIZE[0] / RENDER_SIZE[1]))
+            w, h = self.renderer.size
+            self.renderer.set_camera(camera.preset(self.session.profile, name, w / h))
             self.settings.view = name
 
     def trigger_estop(self) -> None:
@@ -290,9 +299,9 @@ class MainWindow(QMainWindow):
         if self.renderer is None or self.session is None:
             return
         if on:
-            aspect = SECOND_SIZE[0] / SECOND_SIZE[1]
-            view = view or camera.preset(self.session.profile, "birds-eye", aspect)
-            self.renderer.enable_second_view(*SECOND_SIZE, view)
+            size = self.second_view.wanted_render_size() if self.second_view.isVisible() else SECOND_SIZE
+            view = view or camera.preset(self.session.profile, render_fit.SECOND_PRESET, size[0] / size[1])
+            self.renderer.enable_second_view(*size, view)
             self.second_view.attach(self.renderer, "second")
         else:
             self.second_view.detach()
@@ -303,6 +312,8 @@ class MainWindow(QMainWindow):
         super().showEvent(event)
         if not self._sized:
             self._sized = True
+            # The window manager's frame is known now: the whole of it must fit on the screen.
+            QTimer.singleShot(0, self._fit_to_screen)
             if not self.settings.window_state:  # a remembered layout wins
                 QTimer.singleShot(0, self.docks.apply_default_sizes)
             if self.offer_recovery:
@@ -313,9 +324,7 @@ class MainWindow(QMainWindow):
         self.pipeline_watch.check()
         if self.controller is not None:
             self.state_mirror.refresh()
-            st = self.controller.status()
-            self.pipeline_label.setText(f"Pipeline {st.rate_hz:.0f} Hz, p99 {st.latency_p99_ms:.1f} ms"
-                                        if st.error is None else f"Pipeline stopped: {st.error}")
+            self.pipeline_label.setText(pipeline_text(self.controller))
         if self.renderer is None or not self.twin_view.has_frame or self.twin_view.greyed:
             self.fps_label.setText("")
             return
@@ -323,10 +332,18 @@ class MainWindow(QMainWindow):
         self.fps_label.setText(f"{stats.get('last_ms', 0):.0f} ms/frame, {self.twin_view.fps:.0f} fps")
 
     # --- settings ---------------------------------------------------------------------------------
+    def _fit_to_screen(self) -> None:
+        if self.settings.window_geometry:
+            window_geometry.fit_inside(self)  # remembered on a larger screen: pulled back inside
+        else:
+            window_geometry.open_default(self)
+
     def _restore_layout(self) -> None:
+        window_geometry.open_default(self)  # a damaged or missing geometry falls back to this
         try:
             if self.settings.window_geometry:
                 self.restoreGeometry(QByteArray(base64.b64decode(self.settings.window_geometry)))
+                window_geometry.fit_inside(self)
             if self.settings.window_state:
                 self.restoreState(QByteArray(base64.b64decode(self.settings.window_state)))
             if self.settings.view:

@@ -18,6 +18,8 @@ not restarted.
 
 from __future__ import annotations
 
+import math
+
 from PySide6.QtWidgets import QFrame, QHBoxLayout, QLabel, QPushButton
 
 from telesim_gui.ui.pipeline_calls import GONE, health
@@ -43,6 +45,22 @@ class PipelineBanner(QFrame):
         row.addWidget(self.text, 1)
         row.addWidget(self.restart_button)
         self.hide()
+
+
+def pipeline_text(client) -> str:
+    """The status bar's pipeline label. A pipeline that is still starting (a robot switch, Baxter
+    loading for seconds) is "loading", never "stopped" nor a rate of 0 Hz and a p99 of nan."""
+    if client is None:
+        return "Pipeline: none"
+    state = health(client)
+    if state in GONE:
+        return f"Pipeline stopped: {client.status().error or 'no reason given'}"
+    loaded = getattr(client, "loaded", None)
+    if state == "starting":
+        return f"Pipeline: loading {loaded.label}…" if loaded is not None else "Pipeline: loading…"
+    st = client.status()
+    p99 = "" if math.isnan(st.latency_p99_ms) else f", p99 {st.latency_p99_ms:.1f} ms"
+    return f"Pipeline {st.rate_hz:.0f} Hz{p99}"
 
 
 def gone_message(client) -> str:

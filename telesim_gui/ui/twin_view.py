@@ -9,12 +9,17 @@ the camera alone and reports world points on a horizontal plane instead (target_
 the main window can move a virtual controller by dragging in the picture. A click takes the
 keyboard focus: the virtual controller's keys then go nowhere else.
 
+The picture fills the widget: it is scaled to cover it, never letterboxed. The owner asks the
+renderer for pictures at the widget's aspect (render_size_wanted, once a resize has settled), so
+once the new size is drawn nothing is cropped; until then the old picture's edges are.
+
 A picture that no longer follows the robot must not look live: set_fault() greys it and writes
 why across it (the renderer stopped, the pipeline's process stopped) until clear_fault().
 """
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 
@@ -29,6 +34,17 @@ ORBIT_DEG_PER_PX = 0.3  # a drag across a 640-pixel picture turns the view about
 ZOOM_PER_NOTCH = 0.85  # one wheel notch (120 eighths of a degree) moves 15 % closer
 FAULT_VEIL = QColor(40, 40, 40, 190)  # over a stale picture: still recognisable, clearly not live
 FAULT_TEXT = QColor(255, 214, 0)
+RESIZE_SETTLE_MS = 200  # a window dragged larger asks for one new render size, not one per pixel
+
+
+def render_size(width: int, height: int, pixels: int) -> tuple[int, int]:
+    """A picture of about `pixels` pixels (the renderer's cost per frame stays put) at the
+    aspect of a width x height widget, never larger than the widget; widths a multiple of 8
+    (whole 32-bit scanlines for the RGB image)."""
+    aspect = max(0.25, min(4.0, width / max(1, height)))
+    w = min(math.sqrt(pixels * aspect), float(width))
+    w8 = max(8, int(round(w / 8)) * 8)
+    return w8, max(8, int(round(w8 / aspect)))
 
 
 class TwinView(QWidget):
@@ -38,6 +54,7 @@ class TwinView(QWidget):
     target_drag_started = Signal(object)
     target_dragged = Signal(object)
     target_drag_finished = Signal(object)  # the last point reached
+    render_size_wanted = Signal(int, int)  # the widget's size settled: render at this size
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -61,6 +78,19 @@ class TwinView(QWidget):
         self._timer = QTimer(self)
         self._timer.setInterval(POLL_MS)
         self._timer.timeout.connect(self._poll)
+        self.render_pixels = 640 * 480  # the owner's budget per picture (render_size)
+        self._settle = QTimer(self)
+        self._settle.setSingleShot(True)
+        self._settle.setInterval(RESIZE_SETTLE_MS)
+        self._settle.timeout.connect(lambda: self.render_size_wanted.emit(*self.wanted_render_size()))
+
+    def wanted_render_size(self) -> tuple[int, int]:
+        """The picture size that fills this widget exactly, within the pixel budget."""
+        return render_size(self.width(), self.height(), self.render_pixels)
+
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        self._settle.start()
 
     def attach(self, renderer, which: str = "main") -> None:
         """Show one of the renderer's views ("main", or "second" once it is enabled)."""
@@ -93,7 +123,7 @@ class TwinView(QWidget):
         if self._image is None:
             return None
         iw, ih = self._image.width(), self._image.height()
-        scale = min(self.width() / iw, self.height() / ih)
+        scale = max(self.width() / iw, self.height() / ih)  # cover: a wrong aspect crops, never bars
         w, h = iw * scale, ih * scale
         return QRectF((self.width() - w) / 2, (self.height() - h) / 2, w, h)
 

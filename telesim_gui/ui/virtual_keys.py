@@ -22,8 +22,25 @@ MOVES = {
     Qt.Key.Key_Semicolon: ((0, 0, 0), (STEP_RAD, 0, 0)),
     Qt.Key.Key_Apostrophe: ((0, 0, 0), (-STEP_RAD, 0, 0)),
 }
-HELP = ("Virtual controller: E engage · arrows move · PgUp/PgDn up/down · [ ] yaw · ; ' roll · "
-        "G grip · Ctrl+drag in the view moves the hand")
+GRIP_KEY = Qt.Key.Key_G
+# What each key does, for the keyboard help (ui/key_help.py): one entry per key of MOVES and G,
+# checked by the tests so a new key cannot go unlisted.
+ROLES = {
+    Qt.Key.Key_Up: "hand forward (+x)",
+    Qt.Key.Key_Down: "hand back (-x)",
+    Qt.Key.Key_Left: "hand left (+y)",
+    Qt.Key.Key_Right: "hand right (-y)",
+    Qt.Key.Key_PageUp: "hand up (+z)",
+    Qt.Key.Key_PageDown: "hand down (-z)",
+    Qt.Key.Key_BracketLeft: "turn the hand left (yaw)",
+    Qt.Key.Key_BracketRight: "turn the hand right (yaw)",
+    Qt.Key.Key_Semicolon: "roll the hand one way",
+    Qt.Key.Key_Apostrophe: "roll the hand the other way",
+    GRIP_KEY: "close / open the grip",
+}
+# The status bar's hint at start: short enough to fit a 1366-pixel-wide window's status bar
+# beside its permanent labels; the full list is one key away.
+HELP = "F1 or ? lists every key · E engages · arrows move the hand · Space or Esc: E-stop"
 
 
 def handle_key(virtual, key) -> bool:
@@ -32,7 +49,7 @@ def handle_key(virtual, key) -> bool:
         translation, rotation = MOVES[key]
         virtual.nudge(translation, rotation)
         return True
-    if key == Qt.Key.Key_G:
+    if key == GRIP_KEY:
         virtual.set_grip(0.0 if virtual.grip > 0.5 else 1.0)
         return True
     return False

@@ -18,8 +18,10 @@ pytestmark = pytest.mark.xvfb
 DRIVER = Path(__file__).with_name("window_kill_driver.py")
 
 
+@pytest.mark.parametrize("xvfb", [(1366, 768)], indirect=True, ids=["1366x768"])  # a laptop's screen
 def test_the_window_outlives_its_pipeline_and_its_renderer_killed(xvfb):  # noqa: F811
-    env = dict(os.environ, DISPLAY=xvfb, QT_QPA_PLATFORM="xcb",
+    display, _ = xvfb
+    env = dict(os.environ, DISPLAY=display, QT_QPA_PLATFORM="xcb",
                PYTHONPATH=os.pathsep.join([str(DRIVER.parents[2]), os.environ.get("PYTHONPATH", "")]))
     result = subprocess.run([sys.executable, str(DRIVER)], env=env, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]

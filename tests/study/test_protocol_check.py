@@ -67,7 +67,7 @@ def test_every_problem_of_a_bad_protocol_in_one_pass_with_status_2(tmp_path, cap
         f"{file}: task_s: Input should be greater than 0 (got -5)",
         f"{file}: sesions: unknown key (known keys: schema_version, name, description, conditions, order, "
         "training_s, task_s, questionnaires)",
-        f"{file}: conditions[0] (A).robot: no robot profile 'ur3_t4' (known: baxter, ur3_t42)",
+        f"{file}: conditions[0] (A).robot: no robot profile 'ur3_t4' (known: baxter, baxter:left, ur3_t42)",
     ]
 
 

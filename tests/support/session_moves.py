@@ -41,7 +41,10 @@ def open_session(watchdog_s: float = WATCHDOG_S):
 
 
 def engage(c) -> None:
-    """A fresh engage: the device's button let go, the window's Engage, the button pressed."""
+    """A fresh engage: the device's button let go, the window's Engage, the button pressed —
+    once the window shows nothing but "not engaged", as an experimenter waits for a link that is
+    coming back (an edge during a hold is spent)."""
+    assert wait(lambda: c.status().hold_reason in ("", "not engaged"), 10.0), c.status().hold_reason
     c.virtual.set_engage(False)
     time.sleep(0.05)
     c.set_engaged(True)

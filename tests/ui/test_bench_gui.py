@@ -21,6 +21,9 @@ def test_bench_gui_reports_measured_figures(qapp, capsys):
     assert r["pipeline"]["scheduling"]  # how the loop was scheduled is part of the figures
     assert 50 < r["rss_mb"]["peak"] < 4000
     assert r["stall_ms"]["max"] >= r["stall_ms"]["p99"] >= 0
+    for start in ("cold", "warm"):  # time to a ready pipeline and to a picture, caches empty and filled
+        s = r["startup_s"][start]
+        assert 0 < s["pipeline_ready"] < 120 and 0 < s["first_frame"] < 120
 
 
 def test_bench_gui_rejects_a_bad_script(capsys):

@@ -5,13 +5,18 @@ Cancel changes nothing. Works on a copy of robots/ur3_t42.yaml in a temporary fo
 
 from __future__ import annotations
 
+import re
+from datetime import datetime
 from pathlib import Path
 
 import pytest
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QDialog
+from PySide6.QtGui import QTextDocument
+from PySide6.QtWidgets import QDialog, QLabel
 
 from telesim_gui.core import paths
+from telesim_gui.core.config.limits_draft import LimitsDraft
+from telesim_gui.core.config.limits_save import save
 from telesim_gui.core.config.problems import display_path
 from telesim_gui.core.config.registry import LoadedProfile, load_profile
 from telesim_gui.ui.dialogs.limits_dialog import LimitsDialog, object_name
@@ -161,3 +166,26 @@ def test_a_built_in_profile_is_saved_to_the_user_folder(qtbot, applied):
     assert UR3_YAML.read_bytes() == builtin_bytes
     assert applied[0].path == target and applied[0].origin == "user"
     assert load_profile("ur3_t42", deep=False).profile.safety.speed_scale == 0.7
+
+
+def _header(dlg: LimitsDialog) -> str:
+    """The header as the experimenter reads it: its rich text rendered, tags gone."""
+    doc = QTextDocument()
+    doc.setHtml(dlg.findChild(QLabel, "limits-source").text())
+    return doc.toPlainText()
+
+
+def test_the_header_names_the_backup_with_its_real_time(qtbot, ur3_copy):
+    first = LimitsDialog(load_profile(str(ur3_copy), deep=False), deep_check=False)
+    qtbot.addWidget(first)
+    header = _header(first)
+    assert "..bak" not in header
+    assert re.search(r"as ur3_t42\.yaml\.\d{8}-\d{6}\.bak \(named for the date and time of the save\)", header), header
+    assert "Latest backup" not in header  # none yet
+    loaded = load_profile(str(ur3_copy), deep=False)
+    when = datetime(2026, 12, 17, 9, 12, 0)
+    for _ in range(2):  # two saves in one second: the second backup is the -2 one
+        save(LimitsDraft.from_profile(loaded.profile), loaded, deep=False, target=ur3_copy, now=when)
+    again = LimitsDialog(load_profile(str(ur3_copy), deep=False), deep_check=False)
+    qtbot.addWidget(again)
+    assert "Latest backup: ur3_t42.yaml.20261217-091200-2.bak, saved 17 Dec 2026 at 09:12:00." in _header(again)

@@ -124,3 +124,24 @@ def test_a_bad_file_is_one_line_and_exit_2(tmp_path, capsys, qapp):
     SessionRecorder(empty, {"robot": "ur3_t42"}).close()
     with pytest.raises(ReplayUnavailable, match="no commands"):
         open_replay(empty, renderer=None)
+
+
+def test_a_click_on_the_timeline_jumps_to_the_clicked_time(window, qtbot):
+    """Within a pixel's worth, on the scale the event ticks are drawn on (not a page step)."""
+    slider, markers = window.bar.slider, window.bar.markers
+    start, duration = window.timeline.start, window.timeline.duration
+    usable = markers.width() - 2 * markers.margin
+    pixel_s = duration / usable
+    y = slider.height() // 2
+    for fraction in (0.8, 0.25, 0.6):
+        window.seek(start if fraction > 0.5 else window.timeline.end)  # the handle far from the click
+        x = round(markers.margin + fraction * usable)
+        clicked_t = start + (x - markers.margin) / usable * duration
+        qtbot.mouseClick(slider, Qt.MouseButton.LeftButton, pos=QPoint(x, y))
+        assert window.playback.now() == pytest.approx(clicked_t, abs=pixel_s), fraction
+        assert abs(markers.x_of(window.playback.now()) - x) <= 1.0
+    # Between the ticks, the strip above jumps the same way (a tick would seek to its event).
+    x = round(markers.margin + 0.1 * usable)
+    assert markers.marker_at(x) is None
+    qtbot.mouseClick(markers, Qt.MouseButton.LeftButton, pos=QPoint(x, 8))
+    assert window.playback.now() == pytest.approx(start + (x - markers.margin) / usable * duration, abs=pixel_s)

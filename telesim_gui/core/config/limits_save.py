@@ -232,11 +232,19 @@ def save(draft: LimitsDraft, loaded: LoadedProfile, *, deep: DeepCheck, target: 
     return SavedProfile(result, backup)
 
 
+BACKUP_STAMP = "%Y%m%d-%H%M%S"  # the time of the save, to the second, in the backup's name
+
+
+def backup_name(path: Path, when: datetime) -> str:
+    """The name the file's backup gets when it is replaced at `when` (a second's twin adds -2…)."""
+    return f"{path.name}.{when.strftime(BACKUP_STAMP)}.bak"
+
+
 def _back_up(path: Path, now: datetime) -> Path | None:
     if not path.exists():
         return None
-    stamp = now.strftime("%Y%m%d-%H%M%S")
-    backup = path.with_name(f"{path.name}.{stamp}.bak")
+    stamp = now.strftime(BACKUP_STAMP)
+    backup = path.with_name(backup_name(path, now))
     count = 1
     while backup.exists():  # two saves within one second keep both previous files
         count += 1

@@ -105,6 +105,12 @@ def list_profiles() -> list[ProfileEntry]:
     return [merged[n] for n in sorted(merged)]
 
 
+def known_references() -> list[str]:
+    """Every name a reference may use, variants too (`baxter`, `baxter:left`, …): what an unknown
+    name's message lists, so a variant is never a guess."""
+    return [ref for e in list_profiles() for ref in (e.name, *(f"{e.name}:{v}" for v in e.variants))]
+
+
 def looks_like_path(ref: str) -> bool:
     return ref.endswith((".yaml", ".yml")) or "/" in ref or "\\" in ref
 
@@ -118,7 +124,7 @@ def resolve(ref: str | Path) -> tuple[Path, Origin, str | None]:
     for entry in list_profiles():
         if entry.name == name:
             return entry.path, entry.origin, variant or None
-    known = ", ".join(e.name for e in list_profiles()) or "none"
+    known = ", ".join(known_references()) or "none"
     raise ProfileInvalid([Problem(ref, "", f"no robot profile of that name (known: {known})")])
 
 

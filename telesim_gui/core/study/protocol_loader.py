@@ -16,7 +16,7 @@ from pydantic import ValidationError
 from telesim_gui.core import paths
 from telesim_gui.core.config.loader import problems_from_validation, readable_part
 from telesim_gui.core.config.problems import Problem, ProfileInvalid, display_path
-from telesim_gui.core.config.registry import list_profiles, looks_like_path
+from telesim_gui.core.config.registry import known_references, list_profiles, looks_like_path
 from telesim_gui.core.config.yaml_io import YamlSyntaxError, read_yaml
 from telesim_gui.core.config.yaml_limits import PROTOCOL_LIMITS
 from telesim_gui.core.study.protocol import Protocol
@@ -88,7 +88,7 @@ def _robot_problems(protocol: Protocol, folder: Path, file: str) -> list[Problem
         name, _, variant = condition.robot.partition(":")
         entry = profiles.get(name)
         if entry is None:
-            problems.append(Problem(file, field, f"no robot profile '{name}' (known: {', '.join(profiles) or 'none'})"))
+            problems.append(Problem(file, field, f"no robot profile '{name}' (known: {', '.join(known_references()) or 'none'})"))
         elif variant and variant not in entry.variants:
             problems.append(Problem(file, field, f"robot profile '{name}' has no variant '{variant}' "
                                                  f"(known: {', '.join(entry.variants) or 'none'})"))

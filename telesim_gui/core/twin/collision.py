@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesim_gui.core.twin.bullet import p
+from telesim_gui.core.twin.collision_cache import read_setup, setup_key, write_setup
 from telesim_gui.core.twin.gripper_geometry import finger_links
 from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
@@ -94,11 +95,10 @@ class CollisionModel:
         self.moving = self._moving_links()
         self.geometric = [i for i in self.names if p.getCollisionShapeData(self.robot, i, physicsClientId=self.cid)]
         self.moving_geometric = [i for i in self.geometric if i in self.moving]
-        self.pairs = self._pairs(samples)
+        self._sample_or_read(samples)
         g = profile.gripper
         span = abs(g.command_max - g.command_min) or 1.0
         self.gripper_lever = 0.15 * max((abs(j.closed - j.open) for j in g.joints), default=0.0) / span
-        self._reach = self._reaches(samples=200)  # per link; planes come and go, links do not
         self.set_planes(profile.safety.planes)
 
     def set_planes(self, planes) -> None:
@@ -116,6 +116,21 @@ class CollisionModel:
         self.band_of_item = np.array([self.plane_bands.get(i, 1.0) or 1.0 for i in range(len(self.items))])
         self.plane_mask = np.array([i in self.plane_bands and self.plane_bands[i] > 0 for i in range(len(self.items))],
                                    dtype=bool)
+
+    def _sample_or_read(self, samples: int) -> None:
+        """The pairs that can meet and each link's reach: sampled, or as sampled before for the
+        same robot and code (collision_cache.py; seeded sampling gives the same answer)."""
+        key = setup_key(self, samples)
+        stored = read_setup(key, set(self.geometric), len(self.world.arm_indices)) if key else None
+        if stored is None:
+            self.pairs = self._pairs(samples)
+            self._reach = self._reaches(samples=200)  # per link; planes come and go, links do not
+            if key:
+                write_setup(key, self.pairs, self.excluded_at_home, self._reach)
+            return
+        self.pairs, self.excluded_at_home, self._reach = stored
+        self.kin.world.set_arm(self.kin.home)  # where sampling leaves the arm
+        self.world.set_arm(self.kin.home)
 
     # --- which links and pairs ------------------------------------------------------------------
     def _parent(self, link: int) -> int:

@@ -39,6 +39,7 @@ class TwinWorld:
         client otherwise converts them for its built-in TinyRenderer: 69 MB per copy of Baxter,
         and the app keeps four copies (window, pipeline, the task's physics, renderer)."""
         self.profile = profile
+        self.urdf_path = Path(urdf_path)  # what it was built from (keys the collision set-up's cache)
         self.cid = p.connect(p.DIRECT)
         if on_connect is not None:
             on_connect(self.cid)

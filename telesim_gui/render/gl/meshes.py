@@ -99,14 +99,30 @@ def decimate(mesh: trimesh.Trimesh, keep: float) -> trimesh.Trimesh:
 
 
 # --- a body's meshes, with the cache ---------------------------------------------------------
-def _cache_file(uses: Counter, budget: int) -> Path:
+def mesh_stamps(files) -> list[tuple[str, int, int, int]]:
+    """(real path, mtime, size, uses) of each file, sorted: what a cache entry built from them
+    is keyed by, so an edited or replaced mesh file is read again."""
+    uses = Counter(files)
     stamps = []
     for name in sorted(uses):
         real = Path(name).resolve()  # the ghost robot reaches the same files through symlinks
         stat = real.stat()
         stamps.append((str(real), stat.st_mtime_ns, stat.st_size, uses[name]))
-    key = hashlib.sha1(repr((CACHE_FORMAT, budget, stamps)).encode()).hexdigest()[:20]
+    return stamps
+
+
+def _cache_file(uses: Counter, budget: int) -> Path:
+    key = hashlib.sha1(repr((CACHE_FORMAT, budget, mesh_stamps(uses.elements()))).encode()).hexdigest()[:20]
     return paths.user_cache_dir() / "gl-meshes" / f"{key}.npz"
+
+
+# Stand-in file -> the mesh file it stands for (render/gl/draw_model.py's decimated OBJ copies,
+# which PyBullet loads in their place); filled in the renderer's process as it builds its world.
+_STAND_INS: dict[str, str] = {}
+
+
+def register_stand_ins(stand_ins: dict[str, str]) -> None:
+    _STAND_INS.update(stand_ins)
 
 
 def _read_cache(path: Path, files: list[str]) -> tuple[dict[str, TriangleMesh], int] | None:
@@ -149,6 +165,12 @@ def load_body_meshes(files: list[str], budget: int = ROBOT_TRIANGLE_BUDGET) -> B
     budget is shared in proportion to each mesh's triangles, after the small meshes, which are
     kept whole. MeshUnavailable names the first file that cannot be read.
     """
+    sources = {name: _STAND_INS.get(name, name) for name in files}
+    if any(source != name for name, source in sources.items()):
+        # The triangles of the files they stand for, by the names asked: the same picture.
+        real = load_body_meshes([sources[name] for name in files], budget)
+        return BodyMeshes({name: real.meshes[source] for name, source in sources.items()},
+                          real.source_triangles, real.from_cache)
     uses = Counter(files)
     missing = [name for name in uses if not Path(name).is_file()]
     if missing:

@@ -9,8 +9,11 @@ check (the twin's reach too), writes the YAML with a backup and hands the new pr
 
 from __future__ import annotations
 
+import html
+import re
 import sys
 from collections.abc import Callable
+from datetime import datetime
 from pathlib import Path
 
 from PySide6.QtCore import Qt
@@ -36,8 +39,10 @@ from PySide6.QtWidgets import (
 
 from telesim_gui.core.config.limits_draft import LimitsDraft, Loc, field_problems
 from telesim_gui.core.config.limits_save import (
+    BACKUP_STAMP,
     LimitsSaveError,
     SavedProfile,
+    backup_name,
     is_builtin,
     save,
     save_target,
@@ -73,6 +78,31 @@ def _short(path: Path) -> str:
     shown = display_path(path)
     home = str(Path.home())
     return "~" + shown[len(home):] if shown.startswith(home + "/") else shown
+
+
+def latest_backup(target: Path) -> tuple[Path, datetime] | None:
+    """The newest backup beside `target` and the time of the save that made it (from its name:
+    the copy keeps the old file's own mtime), or None when there is none."""
+    pattern = re.compile(re.escape(target.name) + r"\.(\d{8}-\d{6})(?:-(\d+))?\.bak")
+    found = []
+    for path in target.parent.glob(f"{target.name}.*.bak"):
+        match = pattern.fullmatch(path.name)
+        if match:
+            found.append((match.group(1), int(match.group(2) or 1), path))
+    if not found:
+        return None
+    stamp, _, path = max(found)
+    return path, datetime.strptime(stamp, BACKUP_STAMP)
+
+
+def backup_note(target: Path, now: datetime | None = None) -> str:
+    """What Save does to the file it replaces, with the backup's real name (plain text)."""
+    note = (f"Save writes {_short(target)} and keeps the previous file beside it as "
+            f"{backup_name(target, now or datetime.now())} (named for the date and time of the save).")
+    latest = latest_backup(target)
+    if latest is not None:
+        note += f" Latest backup: {latest[0].name}, saved {latest[1]:%d %b %Y at %H:%M:%S}."
+    return note
 
 
 def _fit_rows(table: QTableWidget) -> None:
@@ -139,8 +169,9 @@ class LimitsDialog(QDialog):
             note = (f"A built-in profile, never changed: Save writes your copy to {_short(target)}, "
                     "which is used from then on.")
         else:
-            note = f"Save writes {_short(target)} and keeps the previous file beside it as {target.name}.<time>.bak."
-        label = QLabel(f"<b>{where}</b><br>{note}")
+            note = backup_note(target)
+        # Rich text for the bold line: everything in it escaped, or a name's <…> would vanish as a tag.
+        label = QLabel(f"<b>{html.escape(where)}</b><br>{html.escape(note)}")
         label.setObjectName("limits-source")
         label.setWordWrap(True)
         label.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)

@@ -22,7 +22,6 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QPushButton,
-    QStackedWidget,
     QVBoxLayout,
     QWidget,
 )
@@ -35,7 +34,13 @@ from telesim_gui.ui.confirm import confirm_if_live
 from telesim_gui.ui.panels.device_row import DeviceRow
 from telesim_gui.ui.panels.param_form import ParamForm
 from telesim_gui.ui.panels.status_text import describe_status
-from telesim_gui.ui.panels.widgets import refusal_label, stack_top_down, start_polling
+from telesim_gui.ui.panels.widgets import (
+    FittedStack,
+    refusal_label,
+    shrinkable,
+    stack_top_down,
+    start_polling,
+)
 from telesim_gui.ui.pipeline_calls import estop_latched, gone, submit
 
 POLL_MS = 500  # 2 Hz: connection states change on human time scales
@@ -52,7 +57,7 @@ class DriverChooser(QWidget):
         box.setContentsMargins(0, 0, 0, 0)
         self.kind = QComboBox()
         self.kind.setObjectName(f"{prefix}-kind")
-        self.pages = QStackedWidget()
+        self.pages = FittedStack()
         self.forms: dict[str, ParamForm] = {}
         for key, title, text in before:
             self._add_note(key, title, text)
@@ -64,6 +69,7 @@ class DriverChooser(QWidget):
         for key, title, text in after:
             self._add_note(key, title, text)
         self.kind.currentIndexChanged.connect(self.pages.setCurrentIndex)
+        shrinkable(self.kind, 16)
         box.addWidget(self.kind)
         box.addWidget(self.pages)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from PySide6.QtWidgets import QCheckBox, QComboBox, QFormLayout, QLabel, QLineEdit, QWidget
 
 from telesim_gui.core.devices.registry import DriverEntry
+from telesim_gui.ui.panels.widgets import shrinkable
 
 
 def _label(name: str) -> str:
@@ -47,6 +48,8 @@ class ParamForm(QWidget):
                 widget.setPlaceholderText("default" if param.default is None else str(param.default))
             widget.setObjectName(f"{prefix}-{entry.scheme}-{param.name}")
             widget.setToolTip(param.help)
+            if isinstance(widget, QComboBox):
+                shrinkable(widget)
             form.addRow(_label(param.name), widget)
             self.fields[param.name] = widget
 

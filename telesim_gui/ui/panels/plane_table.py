@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import math
 
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (
+    QAbstractScrollArea,
     QCheckBox,
+    QHeaderView,
     QLineEdit,
     QTableWidget,
     QToolButton,
@@ -15,9 +18,11 @@ from PySide6.QtWidgets import (
 from telesim_gui.core.config.safety import SafetyPlane
 from telesim_gui.core.teleop.limits_model import LimitsModel
 from telesim_gui.ui.panels.limits_groups import PLANE_COLUMNS, set_up_plane_table
-from telesim_gui.ui.panels.widgets import NumberBox, show_checked, show_text, show_value
+from telesim_gui.ui.panels.widgets import CellNumberBox, show_checked, show_text, show_value
 
 ENABLED, NAME, POINT, NORMAL, SLOW_BAND, REMOVE = 0, 1, 2, 5, 8, 9
+ROWS_SHOWN = 3  # rows the table is always tall enough for: an added plane must not be hidden
+NAME_SAMPLE = "plane 10"
 
 
 def unit(vector) -> tuple[float, float, float]:
@@ -35,7 +40,29 @@ class PlaneTable(QTableWidget):
         super().__init__(0, len(PLANE_COLUMNS), parent)
         self.limits = limits
         set_up_plane_table(self)
+        self._fit_columns()
         self.refresh()
+
+    def _fit_columns(self) -> None:
+        """Every header whole ("Point x", not "oint :"): columns as wide as their header or their
+        editor, whichever is wider, and the table scrolls sideways when the dock is narrower."""
+        header = self.horizontalHeader()
+        header.setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        # A name as wide as a short one, not as a line edit likes; a longer one is in its tooltip.
+        header.setSectionResizeMode(NAME, QHeaderView.ResizeMode.Fixed)
+        header.resizeSection(NAME, self.fontMetrics().horizontalAdvance(NAME_SAMPLE) + 16)
+        header.setStretchLastSection(False)
+        self.verticalHeader().setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAsNeeded)
+        self.setSizeAdjustPolicy(QAbstractScrollArea.SizeAdjustPolicy.AdjustIgnored)
+
+    def _fit_height(self) -> None:
+        """Tall enough for ROWS_SHOWN rows (or all of them, if fewer), the header and the
+        sideways scroll bar."""
+        row = self.rowHeight(0) if self.rowCount() else self.verticalHeader().defaultSectionSize()
+        height = (self.horizontalHeader().sizeHint().height() + row * max(ROWS_SHOWN, min(self.rowCount(), 4))
+                  + self.horizontalScrollBar().sizeHint().height() + 2 * self.frameWidth())
+        self.setMinimumHeight(height)
 
     def cell(self, row: int, col: int, k: int = 0) -> QWidget:
         """The editor of one field: col is a column constant, k the axis within point/normal."""
@@ -62,11 +89,11 @@ class PlaneTable(QTableWidget):
             self.setCellWidget(row, NAME, name)
             for key, col in (("point", POINT), ("normal", NORMAL)):
                 for k in range(3):
-                    box = NumberBox()
+                    box = CellNumberBox()
                     box.setObjectName(f"plane-{row}-{key}-{'xyz'[k]}")
                     box.valueChanged.connect(lambda v, row=row, key=key, k=k: self._set_axis(row, key, k, v))
                     self.setCellWidget(row, col + k, box)
-            band = NumberBox(lo=-1.0, hi=10.0)
+            band = CellNumberBox(lo=-1.0, hi=10.0)
             band.setObjectName(f"plane-{row}-slow-band")
             band.valueChanged.connect(lambda v, row=row: self._current(row) and self.limits.update_plane(row, slow_band=v))
             self.setCellWidget(row, SLOW_BAND, band)
@@ -76,10 +103,15 @@ class PlaneTable(QTableWidget):
             remove.clicked.connect(lambda _=False, row=row: self._remove(row))
             self.setCellWidget(row, REMOVE, remove)
         self.resizeRowsToContents()
+        self._fit_height()
 
     def _show(self, row: int, plane: SafetyPlane) -> None:
         show_checked(self.cell(row, ENABLED), plane.enabled)
-        show_text(self.cell(row, NAME), plane.name)
+        name = self.cell(row, NAME)
+        show_text(name, plane.name)
+        name.setToolTip(plane.name)
+        if not name.hasFocus():
+            name.setCursorPosition(0)  # a long name shows its start ("behind the…"), not its end
         for k in range(3):
             show_value(self.cell(row, POINT, k), plane.point[k])
             show_value(self.cell(row, NORMAL, k), plane.normal[k])

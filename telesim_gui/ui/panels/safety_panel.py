@@ -26,6 +26,8 @@ from telesim_gui.ui.panels.limits_groups import AXES, planes_group, workspace_gr
 from telesim_gui.ui.panels.plane_table import PlaneTable
 from telesim_gui.ui.panels.widgets import NumberBox, refusal_label, show_value
 
+CAP_ROWS_SHOWN = 4
+
 
 class SafetyPanel(QWidget):
     def __init__(self, limits: LimitsModel, parent: QWidget | None = None):
@@ -75,6 +77,10 @@ class SafetyPanel(QWidget):
             effective.setFlags(Qt.ItemFlag.ItemIsEnabled)  # read-only: derived from the two above
             self.caps.setItem(row, 1, effective)
         self.caps.resizeRowsToContents()
+        # Four joints at a glance (the rest a scroll away), not the two a short dock left.
+        rows = min(len(joints), CAP_ROWS_SHOWN)
+        self.caps.setMinimumHeight(self.caps.horizontalHeader().sizeHint().height() + 2 * self.caps.frameWidth()
+                                   + sum(self.caps.rowHeight(r) for r in range(rows)))
         form.addRow(self.caps)
         return group
 

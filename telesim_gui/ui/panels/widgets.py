@@ -6,8 +6,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from PySide6.QtCore import QObject, Qt, QTimer
-from PySide6.QtWidgets import QDoubleSpinBox, QLabel, QVBoxLayout, QWidget
+from PySide6.QtCore import QObject, QSize, Qt, QTimer
+from PySide6.QtGui import QPainter
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDoubleSpinBox,
+    QLabel,
+    QSizePolicy,
+    QStackedWidget,
+    QVBoxLayout,
+    QWidget,
+)
 
 # Wide on purpose: an out-of-range value must reach the profile schema and get its message there,
 # not be clamped silently by the widget.
@@ -37,6 +46,103 @@ class NumberBox(QDoubleSpinBox):
     def textFromValue(self, value: float) -> str:
         text = f"{value:.{self.decimals()}f}".rstrip("0")
         return text + "0" if text.endswith(".") else text
+
+
+class ElidedLabel(QLabel):
+    """One line that ends in "…" when it has less room than its text, with the whole text in its
+    tooltip; text() is always the whole text. Its width never holds the window wider: the
+    renderer's description in the status bar set the window's minimum width past a laptop's."""
+
+    def __init__(self, text: str = "", parent: QWidget | None = None):
+        super().__init__(text, parent)
+        self.setToolTip(text)
+
+    def setText(self, text: str) -> None:
+        super().setText(text)
+        self.setToolTip(text)
+
+    def minimumSizeHint(self) -> QSize:
+        hint = super().minimumSizeHint()
+        hint.setWidth(min(hint.width(), self.fontMetrics().horizontalAdvance("x" * 12)))
+        return hint
+
+    def shown_text(self) -> str:
+        """What is painted: the text, elided to the room there is."""
+        return self.fontMetrics().elidedText(self.text(), Qt.TextElideMode.ElideRight, self.contentsRect().width())
+
+    def paintEvent(self, _event) -> None:
+        painter = QPainter(self)
+        painter.setPen(self.palette().color(self.foregroundRole()))
+        painter.drawText(self.contentsRect(), int(self.alignment()), self.shown_text())
+        painter.end()
+
+
+class CellNumberBox(NumberBox):
+    """A NumberBox for a table cell: no step arrows (the keys still step) and as wide as a short
+    value, not as its ±10 000 range: six of them share a plane's row in a dock."""
+
+    SAMPLE = "-0.0000"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.setButtonSymbols(QDoubleSpinBox.ButtonSymbols.NoButtons)
+        self.setMinimumWidth(0)
+
+    def sizeHint(self) -> QSize:
+        hint = super().sizeHint()
+        hint.setWidth(self.fontMetrics().horizontalAdvance(self.SAMPLE) + 14)
+        return hint
+
+    def minimumSizeHint(self) -> QSize:
+        return self.sizeHint()
+
+
+def shrinkable(combo: QComboBox, chars: int = 12) -> QComboBox:
+    """A list box that may be narrower than its longest entry: Qt then elides the shown entry,
+    and the tooltip says it whole. Without this the longest driver's name set the dock's width,
+    and a narrower dock cut the box's arrow off (a list that looked like a text field)."""
+    combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+    combo.setMinimumContentsLength(chars)
+    explained = combo.toolTip()  # a parameter's own help stays; the entry goes first
+
+    def tell(_index: int = 0) -> None:
+        text = combo.currentText()
+        combo.setToolTip(f"{text}\n{explained}" if text and explained else text or explained)
+
+    combo.currentIndexChanged.connect(tell)
+    tell()
+    return combo
+
+
+class FittedStack(QStackedWidget):
+    """A stack as tall as the page it shows, not its tallest page: the virtual controller's
+    one line must not sit above the empty height of the script source's form."""
+
+    def __init__(self, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.currentChanged.connect(self._fit)
+
+    def _fit(self, _index: int = 0) -> None:
+        # The stack's layout takes every page's minimum size, except a page whose policy is
+        # Ignored: the hidden pages are, the shown one is not.
+        for i in range(self.count()):
+            page = self.widget(i)
+            policy = (QSizePolicy.Policy.Preferred if page is self.currentWidget() else QSizePolicy.Policy.Ignored)
+            page.setSizePolicy(policy, policy)
+        self.updateGeometry()
+
+    def addWidget(self, page: QWidget) -> int:
+        index = super().addWidget(page)
+        self._fit()
+        return index
+
+    def sizeHint(self) -> QSize:
+        page = self.currentWidget()
+        return page.sizeHint() if page is not None else super().sizeHint()
+
+    def minimumSizeHint(self) -> QSize:
+        page = self.currentWidget()
+        return page.minimumSizeHint() if page is not None else super().minimumSizeHint()
 
 
 def show_value(box: QDoubleSpinBox, value: float) -> None:

@@ -1,6 +1,7 @@
 """The study events above the replay's slider: one tick per event, coloured by kind.
 
-Hovering a tick names the event (tooltip); clicking it seeks there. The ticks share the slider's
+Hovering a tick names the event (tooltip); clicking it seeks there, and a click between ticks
+seeks to the time under it, as the slider below does. The ticks share the slider's
 horizontal scale: `margin` is half the slider's handle, where its groove starts and ends.
 """
 
@@ -40,6 +41,11 @@ class EventMarkers(QWidget):
         usable = max(self.width() - 2 * self.margin, 1)
         return self.margin + (min(max(t, self.start), self.end) - self.start) / span * usable
 
+    def t_of(self, x: float) -> float:
+        """The session time under x (x_of's inverse, clamped to the recording)."""
+        usable = max(self.width() - 2 * self.margin, 1)
+        return self.start + min(max((x - self.margin) / usable, 0.0), 1.0) * (self.end - self.start)
+
     def marker_at(self, x: float) -> Marker | None:
         """The nearest marker within HIT_PX of x, or None."""
         best = min(self.markers, key=lambda m: abs(self.x_of(m.t) - x), default=None)
@@ -63,9 +69,11 @@ class EventMarkers(QWidget):
             QToolTip.showText(event.globalPosition().toPoint(), f"{m.t - self.start:.1f} s: {m.label}", self)
 
     def mousePressEvent(self, event) -> None:
-        m = self.marker_at(event.position().x())
-        if m is not None and event.button() == Qt.MouseButton.LeftButton:
-            self.seek_requested.emit(m.t)
-            event.accept()
+        """A tick seeks to its event; anywhere else on the strip to the time under the click."""
+        if event.button() != Qt.MouseButton.LeftButton:
+            super().mousePressEvent(event)
             return
-        super().mousePressEvent(event)
+        x = event.position().x()
+        m = self.marker_at(x)
+        self.seek_requested.emit(m.t if m is not None else self.t_of(x))
+        event.accept()

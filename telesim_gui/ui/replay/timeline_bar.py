@@ -27,6 +27,35 @@ from telesim_gui.ui.replay.markers import EventMarkers
 MS = 1000  # the slider counts milliseconds of session time from the start
 
 
+class JumpSlider(QSlider):
+    """A slider a click moves to where it lands, as a playhead should (Qt's own steps a page
+    towards the click); the handle, once there, drags on from the same press."""
+
+    def mousePressEvent(self, event) -> None:
+        if event.button() == Qt.MouseButton.LeftButton and not self._on_handle(event.position().toPoint()):
+            self.setValue(self.value_at(event.position().x()))
+        super().mousePressEvent(event)
+
+    def value_at(self, x: float) -> int:
+        """The value under x, on the groove the handle's centre runs along."""
+        option = QStyleOptionSlider()
+        self.initStyleOption(option)
+        groove = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                             QStyle.SubControl.SC_SliderGroove, self)
+        handle = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                             QStyle.SubControl.SC_SliderHandle, self)
+        span = groove.width() - handle.width()
+        pos = round(x - groove.x() - handle.width() / 2)
+        return QStyle.sliderValueFromPosition(self.minimum(), self.maximum(), pos, max(span, 1), option.upsideDown)
+
+    def _on_handle(self, point) -> bool:
+        option = QStyleOptionSlider()
+        self.initStyleOption(option)
+        handle = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                             QStyle.SubControl.SC_SliderHandle, self)
+        return handle.contains(point)
+
+
 class TimelineBar(QWidget):
     seek_requested = Signal(float)
     play_toggled = Signal()
@@ -37,7 +66,7 @@ class TimelineBar(QWidget):
         self.setObjectName("timeline-bar")
         self.start, self.end = timeline.start, timeline.end
         self.markers = EventMarkers(timeline.markers, self.start, self.end)
-        self.slider = QSlider(Qt.Orientation.Horizontal)
+        self.slider = JumpSlider(Qt.Orientation.Horizontal)
         self.slider.setObjectName("replay-slider")
         self.slider.setRange(0, max(int(round((self.end - self.start) * MS)), 1))
         self.slider.setFocusPolicy(Qt.FocusPolicy.NoFocus)

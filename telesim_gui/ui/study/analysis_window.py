@@ -28,6 +28,7 @@ from telesim_gui.core.study.analysis.run import AnalysisResult
 from telesim_gui.core.study.analysis.summary import SUMMARY_COLUMNS
 from telesim_gui.core.study.analysis.towers import TOWER_COLUMNS
 from telesim_gui.core.study.metrics import FORMULAS_TEXT, RATES, SOURCE_CHOICES
+from telesim_gui.ui.study.analysis_empty import empty_reasons, no_result_reasons
 from telesim_gui.ui.study.analysis_job import AnalysisJob
 from telesim_gui.ui.study.labels import ERROR_STYLE
 
@@ -81,6 +82,9 @@ class FigureLabel(QLabel):
                                               Qt.TransformationMode.SmoothTransformation))
 
 
+REASON_STYLE = "color: #7a4b00; font-style: italic;"  # a note, not an error: the run worked
+
+
 class AnalysisWindow(QWidget):
     def __init__(self, inputs: Path, out_dir: Path, parent: QWidget | None = None):
         super().__init__(parent, Qt.WindowType.Window)
@@ -102,14 +106,11 @@ class AnalysisWindow(QWidget):
         self.summary_table.setObjectName("summary-table")
         self.notes = QLabel()
         self.notes.setWordWrap(True)
-        summary = QWidget()
-        summary_column = QVBoxLayout(summary)
-        summary_column.addWidget(self.summary_table, 1)
-        summary_column.addWidget(self.notes)
+        self.reason_labels: dict[str, QLabel] = {}  # tab key → why it is empty (analysis_empty.py)
         self.tabs = QTabWidget()
-        self.tabs.addTab(summary, "Summary")
-        self.tabs.addTab(self.towers_table, "Towers")
-        self.tabs.addTab(self.tests_table, "Paired tests")
+        self.tabs.addTab(self._with_reason("summary", self.summary_table, self.notes), "Summary")
+        self.tabs.addTab(self._with_reason("towers", self.towers_table), "Towers")
+        self.tabs.addTab(self._with_reason("tests", self.tests_table), "Paired tests")
         self.figure_tabs: dict[str, FigureLabel] = {}
         self.formulas = QLabel(f"<b>How the metrics are computed.</b> {FORMULAS_TEXT}")
         self.formulas.setObjectName("formulas")
@@ -130,6 +131,27 @@ class AnalysisWindow(QWidget):
         column.addWidget(self.formulas)
         self.resize(900, 700)
 
+    def _with_reason(self, key: str, content: QWidget, *below: QWidget) -> QWidget:
+        """A tab: the line saying why it is empty (hidden when it is not), then its content."""
+        reason = QLabel()
+        reason.setObjectName(f"empty-{key}")
+        reason.setWordWrap(True)
+        reason.setStyleSheet(REASON_STYLE)
+        reason.hide()
+        self.reason_labels[key] = reason
+        tab = QWidget()
+        column = QVBoxLayout(tab)
+        column.addWidget(reason)
+        column.addWidget(content, 1)
+        for widget in below:
+            column.addWidget(widget)
+        return tab
+
+    def show_reasons(self, reasons: dict[str, str]) -> None:
+        for key, label in self.reason_labels.items():
+            label.setText(reasons.get(key, ""))
+            label.setVisible(bool(reasons.get(key)))
+
     def run(self) -> None:
         inputs = [Path(p.strip()) for p in self.inputs_edit.text().split(";") if p.strip()]
         self.run_button.setEnabled(False)
@@ -144,6 +166,7 @@ class AnalysisWindow(QWidget):
         self.run_button.setEnabled(True)
         self.status.setStyleSheet(ERROR_STYLE)
         self.status.setText(text)
+        self.show_reasons(no_result_reasons(text.splitlines()[0] if text else "the analysis failed"))
 
     def show_result(self, result: AnalysisResult) -> None:
         self.result = result
@@ -156,12 +179,13 @@ class AnalysisWindow(QWidget):
         self.notes.setText("\n".join(result.notes))
         for path in (p for p in result.written if p.suffix == ".png"):
             self._show_figure(path)
+        self.show_reasons(empty_reasons(result))
 
     def _show_figure(self, path: Path) -> None:
         label = self.figure_tabs.get(path.stem)
         if label is None:
             label = self.figure_tabs[path.stem] = FigureLabel()
-            self.tabs.addTab(label, path.stem.replace("_", " "))
+            self.tabs.addTab(self._with_reason(path.stem, label), path.stem.replace("_", " "))
         label.show_figure(path)
 
     def closeEvent(self, event) -> None:

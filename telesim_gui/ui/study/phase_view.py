@@ -3,6 +3,7 @@ large countdown and how long the tower in progress has taken."""
 
 from __future__ import annotations
 
+import html
 import math
 
 from PySide6.QtCore import Qt
@@ -13,6 +14,34 @@ from telesim_gui.core.study.session import Step, StudySession
 
 STEP_TEXT = {Step.READY: "ready — press Start", Step.RUNNING: "running", Step.PAUSED: "PAUSED",
              Step.QUESTIONNAIRE: "questionnaire due", Step.DONE: "session complete"}
+
+
+COMPLETED = "completed"  # the journal's close reason when the last questionnaire was answered
+
+
+def position_text(s: StudySession) -> str:
+    """Where a session stands, in words: 'condition 1/2 (A), training phase, running'."""
+    c = s.conditions[s.condition_index]
+    return f"condition {s.condition_index + 1}/{len(s.conditions)} ({c.name}), {s.phase} phase, {s.step}"
+
+
+def close_reason(s: StudySession) -> str | None:
+    """Why a finished session closed, as the journal has it; None when the journal cannot say."""
+    try:
+        return s.journal.session(s.session_id).close_reason
+    except (ValueError, KeyError):  # JournalUnreadable and the disk faults are ValueErrors
+        return None
+
+
+def done_text(s: StudySession) -> str:
+    """A finished session: all its conditions done, or ended before (and where)."""
+    reason = close_reason(s)
+    if reason == COMPLETED:
+        return "All conditions done."
+    c = s.conditions[s.condition_index]
+    why = f" ({html.escape(reason)})" if reason else ""
+    return (f"Session ended early{why}, in condition {s.condition_index + 1}/{len(s.conditions)} "
+            f"(<b>{html.escape(c.name)}</b>), {s.phase} phase; what was logged is kept.")
 
 
 def countdown_text(remaining_s: float) -> str:
@@ -61,13 +90,14 @@ class PhaseView(QWidget):
         self.who.setText(f"<b>{s.participant.participant_id}</b> (no. {s.participant.number}) · {order}")
         c = s.condition
         if c is None:
-            self.condition.setText("All conditions done.")
+            self.condition.setText(done_text(s))
         else:
             self.condition.setText(f"Condition {s.condition_index + 1}/{len(s.conditions)}: <b>{c.name}</b> — "
                                    f"{c.robot}, {c.controller}")
         recovered = " (picked up after an interruption)" if s.interrupted else ""
         phase = s.phase if s.step != Step.DONE else "—"
-        self.phase.setText(f"Phase: <b>{phase}</b> · {STEP_TEXT[s.step]}{recovered}")
+        step = STEP_TEXT[s.step] if c is not None or close_reason(s) == COMPLETED else "session ended early"
+        self.phase.setText(f"Phase: <b>{phase}</b> · {step}{recovered}")
 
     def show_clocks(self, s: StudySession | None) -> None:
         if s is None or s.step in (Step.QUESTIONNAIRE, Step.DONE):

@@ -5,7 +5,7 @@ recorded as the scale's first value."""
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QButtonGroup,
     QComboBox,
@@ -76,6 +76,8 @@ class NumberBox(QSpinBox):
 
 
 class QuestionnaireForm(QWidget):
+    changed = Signal()  # an answer was given or changed (a dialog rechecks what it said is missing)
+
     def __init__(self, questionnaires: list[Questionnaire], parent: QWidget | None = None):
         super().__init__(parent)
         self.questionnaires = questionnaires
@@ -97,6 +99,7 @@ class QuestionnaireForm(QWidget):
                 self.items[item.id] = item
                 self.fields[item.id] = field = _field(item)
                 field.setObjectName(f"item-{item.id}")
+                _on_change(field, self.changed.emit)
                 prompt = QLabel(item.prompt + (" *" if item.required else ""))
                 prompt.setWordWrap(True)
                 prompt.setMinimumWidth(520)  # a wrapped label would otherwise squeeze to a narrow column
@@ -137,6 +140,17 @@ def _field(item: Item) -> QWidget:
             box.addItem(option, option)
         return box
     return QLineEdit()
+
+
+def _on_change(field: QWidget, slot) -> None:
+    if isinstance(field, ScaleRow):
+        field.group.buttonToggled.connect(lambda *_: slot())
+    elif isinstance(field, QSpinBox):
+        field.valueChanged.connect(lambda *_: slot())
+    elif isinstance(field, QComboBox):
+        field.currentIndexChanged.connect(lambda *_: slot())
+    elif isinstance(field, QLineEdit):
+        field.textChanged.connect(lambda *_: slot())
 
 
 def _value(field: QWidget) -> object:

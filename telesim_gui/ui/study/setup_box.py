@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QLineEdit,
+    QMessageBox,
     QPushButton,
     QVBoxLayout,
     QWidget,
@@ -23,18 +24,23 @@ from telesim_gui.core.study.journal import JournalUnreadable, StudyDiskFault
 from telesim_gui.core.study.protocol_loader import ProtocolInvalid, list_protocols
 from telesim_gui.core.study.records import Participant
 from telesim_gui.core.study.session import SessionStateError
+from telesim_gui.ui.confirm import confirm
 from telesim_gui.ui.study.analysis_window import AnalysisWindow
 from telesim_gui.ui.study.labels import problem_label
 from telesim_gui.ui.study.participant_dialog import ParticipantDialog
+from telesim_gui.ui.study.phase_view import position_text
 from telesim_gui.ui.study.recovery_dialog import RecoveryDialog
 from telesim_gui.ui.study.study_export import (
     ANALYSIS_DIR,
     EXPORTS_DIR,
     export_all,
+    export_start,
     export_whole_study,
+    nearest_existing,
 )
 from telesim_gui.ui.study.study_mode import StudyMode, default_folder
 
+END_CONFIRM = "confirm-end-session"
 READ_ONLY_NOTE = ("{folder} cannot be written (read-only): the study is open to export and analyse; "
                   "to run sessions, make it writable or choose another study folder")
 
@@ -97,7 +103,8 @@ class StudySetup(QWidget):
         self.folder_edit.setPlaceholderText(f"{default_folder(Path(ref).stem)} (default)")
 
     def _browse(self) -> None:
-        folder = QFileDialog.getExistingDirectory(self, "Study folder", str(self.mode.folder))
+        # Not created here (nothing is, until a participant begins): the dialog opens where it can.
+        folder = QFileDialog.getExistingDirectory(self, "Study folder", str(nearest_existing(self.mode.folder)))
         if folder:
             self.folder_edit.setText(folder)
 
@@ -158,15 +165,29 @@ class StudySetup(QWidget):
         self.message.emit(f"Session {session.session_id} started")
         return None
 
-    def end_session(self) -> None:
-        if self.mode.busy:
-            try:
-                self.mode.end()
-            except StudyDiskFault as fault:
-                self.message.emit(f"The session was not ended: {fault}")
-                self.mode.report_fault(fault, "the session was not ended")
-                return
-            self.message.emit("Session ended; everything logged is in the journal")
+    def end_session(self) -> QMessageBox | None:
+        """End session: asked first, since a session ended is ended for good (the conditions
+        left are never run, and it cannot be resumed). The question is not modal (confirm.py)."""
+        s = self.mode.session
+        if not self.mode.busy or s is None:
+            return None
+        text = (f"End {s.participant.participant_id}'s session now, part-way through "
+                f"{position_text(s)}?\n\nWhat was logged is kept, but the session ends for good: "
+                "the conditions left are not run and it cannot be resumed.")
+        return confirm(self, "End the session early", text, self.end_session_now, name=END_CONFIRM)
+
+    def end_session_now(self) -> None:
+        s = self.mode.session
+        if not self.mode.busy or s is None:
+            return  # it ended (or finished) while the question was open
+        where = position_text(s)
+        try:
+            self.mode.end()
+        except StudyDiskFault as fault:
+            self.message.emit(f"The session was not ended: {fault}")
+            self.mode.report_fault(fault, "the session was not ended")
+            return
+        self.message.emit(f"Session {s.session_id} ended early, in {where}; everything logged is in the journal")
 
     def offer_recovery(self) -> RecoveryDialog | None:
         """Offer the study's interrupted sessions, if any (none is the one on screen)."""
@@ -209,7 +230,8 @@ class StudySetup(QWidget):
         if m.journal is None and not self.open_study():
             return []
         if out_dir is None:
-            chosen = QFileDialog.getExistingDirectory(self, "Export the study to", str(m.folder / EXPORTS_DIR))
+            start = export_start(m.folder / EXPORTS_DIR)
+            chosen = QFileDialog.getExistingDirectory(self, "Export the study to", str(start))
             if not chosen:
                 return []
             out_dir = Path(chosen)

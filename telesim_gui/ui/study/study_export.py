@@ -18,6 +18,23 @@ EXPORTS_DIR = "exports"  # inside the study folder
 ANALYSIS_DIR = "analysis"
 
 
+def export_start(folder: Path) -> Path:
+    """Where Export… opens its folder dialog: `folder`, created if it can be (a dialog opened on a
+    folder that does not exist offers no Choose until one is made), else its nearest existing
+    parent (a read-only study: the experimenter picks somewhere writable)."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+    except OSError:
+        return nearest_existing(folder)
+
+
+def nearest_existing(folder: Path) -> Path:
+    """`folder` or its nearest parent that exists: a folder dialog opened there offers Choose."""
+    return next((p for p in (folder, *folder.parents) if p.is_dir()), Path.home())
+
+
 def export_whole_study(journal: StudyJournal, out_dir: Path) -> list[Path]:
     try:
         return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers())

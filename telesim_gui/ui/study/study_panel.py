@@ -133,6 +133,7 @@ class StudyPanel(QWidget):
 
     def refresh(self) -> None:
         s = self.session
+        self.setup.refresh()  # End session and the study's fields follow the session's step
         self.phase_view.show_session(s)
         self.phase_view.show_clocks(s)
         self.counters.show_counts(s, self.twin_detects())

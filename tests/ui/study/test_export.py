@@ -5,7 +5,10 @@ from __future__ import annotations
 
 import csv
 
-from PySide6.QtWidgets import QFileDialog
+from PySide6.QtWidgets import QDialogButtonBox, QFileDialog
+
+from telesim_gui.ui.study.setup_box import StudySetup
+from telesim_gui.ui.study.study_mode import StudyMode
 
 from .conftest import begin
 
@@ -74,3 +77,45 @@ def test_the_export_button_asks_where_and_a_cancel_writes_nothing(qtbot, panel, 
     before = len(panel.messages)
     panel.setup.export_button.click()  # cancelled
     assert len(panel.messages) == before
+
+
+def _choose_enabled(folder: str) -> bool:
+    """Whether Qt's own folder dialog, opened on `folder`, lets the experimenter press Choose."""
+    dialog = QFileDialog(None, "Export the study to", folder)
+    dialog.setFileMode(QFileDialog.FileMode.Directory)
+    dialog.setOption(QFileDialog.Option.ShowDirsOnly)
+    dialog.setOption(QFileDialog.Option.DontUseNativeDialog)
+    dialog.show()
+    try:
+        return dialog.findChild(QDialogButtonBox).button(QDialogButtonBox.StandardButton.Open).isEnabled()
+    finally:
+        dialog.close()
+        dialog.deleteLater()
+
+
+def test_export_opens_on_the_default_folder_made_ready_so_choose_works(qtbot, panel, mode, monkeypatch):
+    begin(mode)
+    default = mode.folder / "exports"
+    assert not default.exists()  # a new study: nothing exported yet
+    asked = []
+
+    def choose(_parent, _title, folder):
+        asked.append(folder)
+        return folder if _choose_enabled(folder) else ""  # what Choose would give, if it can be pressed
+
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", choose)
+    panel.setup.export_button.click()
+    assert asked == [str(default)] and default.is_dir()
+    assert header(default / "events.csv") == EVENTS
+    assert panel.messages[-1] == f"Exported 6 files to {default}"
+
+
+def test_the_study_folder_dialog_opens_where_choose_works(qtbot, protocol_file, tmp_path, monkeypatch):
+    study = tmp_path / "new-study" / "pilot"  # not created: nothing is until a participant begins
+    setup = StudySetup(StudyMode(str(protocol_file), study))
+    qtbot.addWidget(setup)
+    asked = []
+    monkeypatch.setattr(QFileDialog, "getExistingDirectory", lambda _p, _t, folder: asked.append(folder) or "")
+    setup._browse()
+    assert asked == [str(tmp_path)] and _choose_enabled(asked[0])
+    assert not (tmp_path / "new-study").exists()

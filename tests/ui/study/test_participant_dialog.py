@@ -69,7 +69,7 @@ def test_the_number_shows_the_condition_order_and_a_taken_number_is_refused(qtbo
     fill_pre(dialog)
     dialog.begin_button.click()
     assert [c.name for c in mode.session.conditions] == ["B", "A"]
-    panel.setup.end_session()
+    panel.setup.end_session_now()
     second = panel.setup.new_participant()
     assert second.number_box.value() == 3  # the next free number is offered
     second.number_box.setValue(2)
@@ -78,3 +78,49 @@ def test_the_number_shows_the_condition_order_and_a_taken_number_is_refused(qtbo
     fill_pre(second)
     second.begin_button.click()
     assert second.isVisible() and "already taken by 'P02'" in second.error.text()
+
+
+def test_the_id_field_has_the_focus_when_the_dialog_opens(qtbot, dialog):
+    dialog.activateWindow()
+    qtbot.waitUntil(lambda: dialog.isActiveWindow(), timeout=5000)
+    assert dialog.focusWidget() is dialog.id_edit
+
+
+def test_an_error_goes_once_what_it_is_about_is_fixed(qtbot, dialog):
+    dialog.begin_button.click()
+    assert dialog.error.isVisible() and dialog.error.text().startswith("Enter a participant ID")
+    qtbot.keyClicks(dialog.id_edit, "P07")
+    assert not dialog.error.isVisible()  # no stale "Enter a participant ID" beside P07
+
+    dialog.begin_button.click()
+    assert dialog.error.isVisible() and "consent" in dialog.error.text()
+    dialog.id_edit.setText("P08")  # an edit elsewhere does not hide it: the consent is still missing
+    assert dialog.error.isVisible()
+    dialog.consent_box.setChecked(True)
+    assert not dialog.error.isVisible()
+
+    dialog.begin_button.click()
+    assert "4 are left" in dialog.error.text()
+    dialog.form.fields["age"].setValue(31)
+    assert dialog.error.isVisible() and "3 are left" in dialog.error.text()  # the count follows
+    fill_pre(dialog)
+    assert not dialog.error.isVisible()
+
+
+def test_a_taken_number_error_goes_when_the_number_changes(qtbot, panel, dialog):
+    dialog.id_edit.setText("P01")
+    dialog.consent_box.setChecked(True)
+    fill_pre(dialog)
+    dialog.begin_button.click()
+    panel.setup.end_session_now()
+    second = panel.setup.new_participant()
+    second.number_box.setValue(1)
+    second.id_edit.setText("P02")
+    second.consent_box.setChecked(True)
+    fill_pre(second)
+    second.begin_button.click()
+    assert second.error.isVisible() and "already taken" in second.error.text()
+    second.number_box.setValue(2)
+    assert not second.error.isVisible()
+    second.begin_button.click()
+    assert not second.isVisible()
