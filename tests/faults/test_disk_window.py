@@ -12,21 +12,16 @@ from PySide6.QtWidgets import QMessageBox
 
 from telesim_gui.core.study.journal import FILENAME, StudyJournal
 from telesim_gui.core.study.session import Step
-from telesim_gui.ui.main_window import MainWindow
 from tests.study.disks import fill, read_only_view, small_disk
 from tests.ui.study.conftest import activate, begin, write_protocol
+from tests.ui.windows import window_in_own_folders
 
 
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
     """One window for the module (each costs seconds to start and stop), in user folders of its own."""
-    base = tmp_path_factory.mktemp("window-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False)
+    with window_in_own_folders(tmp_path_factory) as (win, base):
         yield win
-        win.close()
 
 
 @pytest.fixture

@@ -239,3 +239,13 @@ def test_the_after_condition_questionnaire_needs_every_item(journal, clock):
     stored = {(a.condition, a.item): a.value for a in journal.answers("P01")}
     assert stored[("Baxter", "seq")] == "3" and stored[("Baxter", "sus_10")] == "3"
     assert s.step == Step.READY and s.condition.name == "UR3"
+
+
+def test_a_closed_session_keeps_why_it_closed_as_the_journal_has_it(journal, clock):
+    s = session(journal, clock)
+    assert s.close_reason is None
+    s.start()
+    s.close("the participant felt unwell")
+    assert s.close_reason == "the participant felt unwell" == journal.session(s.session_id).close_reason
+    journal.close()
+    assert s.close_reason == "the participant felt unwell"  # readable with the journal closed

@@ -11,22 +11,17 @@ from PySide6.QtWidgets import QApplication
 
 from telesim_gui.ui.input_guard_filter import VIRTUAL_KEYS
 from telesim_gui.ui.key_help import key_text
-from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.pipeline_calls import estop_latched
 from telesim_gui.ui.virtual_keys import HELP
+from tests.ui.windows import window_in_own_folders
 
 
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
-    base = tmp_path_factory.mktemp("key-help-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False, offer_recovery=False)
+    with window_in_own_folders(tmp_path_factory, offer_recovery=False) as (win, base):
         win.resize(1366, 740)
         win.start_message = win.statusBar().currentMessage()
         yield win
-        win.close()
 
 
 @pytest.fixture

@@ -16,8 +16,8 @@ import pytest
 from telesim_gui.render import camera
 from telesim_gui.render.camera import orbit
 from telesim_gui.render.process import RendererProcess
-from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.renderer_health import Liveness
+from tests.ui.windows import window_in_own_folders
 
 
 def _until(condition, timeout: float) -> bool:
@@ -66,14 +66,9 @@ def test_a_still_scene_is_not_a_stall_and_a_change_that_waits_is():
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
     """One window for the module (each costs seconds to start); each test leaves it drawing."""
-    base = tmp_path_factory.mktemp("window-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False, offer_recovery=False)
+    with window_in_own_folders(tmp_path_factory, offer_recovery=False) as (win, base):
         win.show()
         yield win
-        win.close()
 
 
 @pytest.fixture

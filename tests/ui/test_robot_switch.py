@@ -18,6 +18,7 @@ from PySide6.QtWidgets import QMessageBox
 from telesim_gui.core.config.registry import load_profile
 from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.robot_switch import LOADING, UNSAVED_NAME
+from tests.ui.windows import window_in_own_folders
 
 from .dialogs import question
 
@@ -38,13 +39,8 @@ def lab_profile(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
-    base = tmp_path_factory.mktemp("switch-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False, offer_recovery=False)
+    with window_in_own_folders(tmp_path_factory, offer_recovery=False) as (win, base):
         yield win
-        win.close()
 
 
 @pytest.fixture

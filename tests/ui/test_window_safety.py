@@ -24,6 +24,7 @@ from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.pipeline_calls import estop_latched
+from tests.ui.windows import window_in_own_folders
 
 from .dialogs import answer, question
 
@@ -31,13 +32,8 @@ from .dialogs import answer, question
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
     """One window for the module (each costs seconds to start), in user folders of its own."""
-    base = tmp_path_factory.mktemp("window-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False, offer_recovery=False)
+    with window_in_own_folders(tmp_path_factory, offer_recovery=False) as (win, base):
         yield win
-        win.close()
 
 
 @pytest.fixture

@@ -73,6 +73,7 @@ class StudySession:
         self.phase = self._first_phase()
         self.step = Step.READY
         self.interrupted = False  # the current phase was picked up after a crash
+        self.close_reason: str | None = None  # once closed: why, as the journal has it ("completed", …)
         self._countdown: PhaseClock | None = None
         self._run_id: int | None = None
         self._checkpointed_s = 0.0
@@ -100,6 +101,7 @@ class StudySession:
             self.step = Step.READY if step in (Step.RUNNING, Step.PAUSED) else step
             if self.step == Step.DONE:  # completed but not closed: close it now
                 self.journal.close_session(self.session_id, "completed")
+                self.close_reason = "completed"
             return
         elapsed, length = found.elapsed_s, self.phase_length_s
         self._run_id, self._events = found.run_id, list(found.events)
@@ -299,7 +301,7 @@ class StudySession:
             if self.phase_running:
                 self._write_phase_end(self.elapsed_s, reason)
             self.journal.close_session(self.session_id, reason, wall_time=self._wall_clock())
-        self.step, self._countdown = Step.DONE, None
+        self.step, self._countdown, self.close_reason = Step.DONE, None, reason
         self.changed.emit(self)
 
     # --- transitions --------------------------------------------------------------------------
@@ -310,13 +312,13 @@ class StudySession:
         commit (StudyDiskFault), the session is put back as it was, so what it shows is what the
         journal holds, and the same action can be taken again once the disk is back."""
         saved = (self.step, self.phase, self.condition_index, self.interrupted, copy.copy(self._countdown),
-                 self._run_id, self._checkpointed_s, list(self._events))
+                 self._run_id, self._checkpointed_s, list(self._events), self.close_reason)
         try:
             with self.journal.transaction():
                 yield
         except StudyDiskFault:
             (self.step, self.phase, self.condition_index, self.interrupted, self._countdown,
-             self._run_id, self._checkpointed_s, self._events) = saved
+             self._run_id, self._checkpointed_s, self._events, self.close_reason) = saved
             raise
 
     def _require(self, step: Step, action: str) -> None:
@@ -372,7 +374,7 @@ class StudySession:
             self._set_step(Step.READY)
         else:
             self.journal.close_session(self.session_id, "completed", wall_time=self._wall_clock())
-            self.step = Step.DONE
+            self.step, self.close_reason = Step.DONE, "completed"
 
     def _maybe_auto_start(self) -> None:
         if self.auto_start_task and self.step == Step.READY and self.phase == "task":

@@ -26,11 +26,9 @@ def position_text(s: StudySession) -> str:
 
 
 def close_reason(s: StudySession) -> str | None:
-    """Why a finished session closed, as the journal has it; None when the journal cannot say."""
-    try:
-        return s.journal.session(s.session_id).close_reason
-    except (ValueError, KeyError):  # JournalUnreadable and the disk faults are ValueErrors
-        return None
+    """Why a finished session closed (the session keeps what it wrote to the journal: a refresh
+    may come after the journal itself was closed)."""
+    return s.close_reason
 
 
 def done_text(s: StudySession) -> str:

@@ -10,20 +10,15 @@ import pytest
 from telesim_gui.core import paths
 from telesim_gui.core.recording.channels import COMMAND, STUDY_EVENT
 from telesim_gui.core.recording.reader import Recording
-from telesim_gui.ui.main_window import MainWindow
+from tests.ui.windows import window_in_own_folders
 
 from .conftest import activate, begin, write_protocol
 
 
 @pytest.fixture(scope="module")
 def shared_window(qapp, tmp_path_factory):
-    base = tmp_path_factory.mktemp("window-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False)
+    with window_in_own_folders(tmp_path_factory) as (win, base):
         yield win, base
-        win.close()
 
 
 @pytest.fixture

@@ -8,9 +8,9 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QKeySequence
 
-from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.study.event_keys import STUDY_KEYS
 from telesim_gui.ui.virtual_keys import MOVES
+from tests.ui.windows import window_in_own_folders
 
 from .conftest import activate, begin, logged, write_protocol
 
@@ -19,13 +19,8 @@ from .conftest import activate, begin, logged, write_protocol
 def shared_window(qapp, tmp_path_factory):
     """One window for the module (each costs seconds to start and stop), in user folders of its
     own: it is made before the per-test ones exist."""
-    base = tmp_path_factory.mktemp("window-user")
-    with pytest.MonkeyPatch.context() as env:
-        for name in ("CONFIG", "CACHE", "DATA"):
-            env.setenv(f"TELESIM_{name}_DIR", str(base / name.lower()))
-        win = MainWindow(robot="ur3_t42", remember=False)
+    with window_in_own_folders(tmp_path_factory) as (win, base):
         yield win
-        win.close()
 
 
 @pytest.fixture
