@@ -111,6 +111,23 @@ def test_the_force_limit_stops_each_finger_at_the_cube_and_opening_releases_it(g
     assert not any(f.limited for f in gripper.fingers().values())
 
 
+def test_a_finger_that_passes_the_limit_between_two_load_lines_is_held_at_its_goal(tmp_path, context):
+    # 25 reports a second at 150 °/s: 6° a step, so the left finger goes from below the limit
+    # (contact + 3°) to its goal (contact + 5°) between two lines, as a loaded host sees it.
+    board = ArduinoT42(tmp_path, contact_deg=CONTACT, report_hz=25.0).plug()
+    g = open_driver("gripper", f"t42:{board.path}", context)
+    g.connect()
+    try:
+        assert drive(g, GripperCommand(60.0, 30.0), lambda: g.fingers()["left"].limited)
+        held = g.fingers()["left"].held_at
+        # Closing further keeps it where it was held: the squeeze does not grow.
+        drive(g, GripperCommand(115.0, 30.0), lambda: False, timeout=0.5)
+        assert near(board.finger("left"), held + 20.0, 1.0)
+    finally:
+        g.close()
+        board.unplug()
+
+
 def test_without_a_tight_limit_the_fingers_squeeze_through(gripper, arduino):
     # The stand-in's load tops out at 100 %: a 100 % limit never trips, so the limit above is
     # what stopped the fingers, not the stand-in.

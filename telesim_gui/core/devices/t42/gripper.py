@@ -30,7 +30,7 @@ RETRY_S = 0.5  # between attempts to reopen a lost port
 VANISH_CHECK_S = 0.5  # how often to look whether the device node is still there
 WRITE_TIMEOUT_S = 0.2  # a board that stops draining its buffer is as good as unplugged
 MAX_LINE = 128  # far longer than any firmware line: a run with no newline is noise
-CLOSING_DEADBAND = 0.5  # command units: a finger standing at its goal is not "closing"
+OPENING_DEADBAND = 0.5  # command units: a finger this far past its goal is being opened
 
 
 @dataclass(frozen=True)
@@ -257,7 +257,12 @@ class T42Gripper(GripperOutput):
         return min(max(position, lo), hi)
 
     def _limit_force(self, load: LoadReading) -> None:
-        """A finger still closing whose load passes the command's limit stops where it is."""
+        """A finger not being opened whose load passes the command's limit stops where it is.
+
+        A finger that reached its goal counts too: between two load lines a fast finger can pass
+        the limit and arrive (seen under load, reports 15 ms apart), and it must still be held
+        there, or the next, tighter close would squeeze on. Only a finger being opened is let be:
+        its load is still high for a moment as it backs off the object."""
         command = self._command
         if command is None:
             return
@@ -266,7 +271,7 @@ class T42Gripper(GripperOutput):
             present = self._finger_position(finger)
             if finger in self._held or present is None:
                 continue
-            if goal > present + CLOSING_DEADBAND and load.percent(finger) > command.force_limit_pct:
+            if goal > present - OPENING_DEADBAND and load.percent(finger) > command.force_limit_pct:
                 self._held = {**self._held, finger: self._clamp(present)}
                 self._count("force_limited")
 
