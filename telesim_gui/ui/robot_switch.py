@@ -12,9 +12,14 @@ up looking live, and the edits made in the Safety and Gripper docks were thrown 
    "loading ROBOT…", the docks' titles say loading and their panels are disabled, and the
    status bar's labels say loading. The state stays until the new pipeline runs and the new
    renderer has drawn a frame (or one of them failed: their own watches then say why).
+
+The Robot box and a study condition that names another robot (ui/study/condition_setup.py)
+both switch through request(): one path, so each asks and shows the same.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from PySide6.QtCore import QObject, QTimer
 from PySide6.QtWidgets import QMessageBox
@@ -29,6 +34,8 @@ LOADING = "loading"  # the twin views' fault key while a switch loads
 CHECK_MS = 200
 UNSAVED_NAME = "unsaved-edits"
 STAYING_DOCKS = ("study", "second")  # not rebuilt with the robot (the study outlives a switch)
+KEPT_DEVICES = "the connected devices were kept"  # why a switch did not happen, for kept()
+KEPT_EDITS = "the edits are kept (unsaved)"
 PARTS = (("safety", "the safety limits (Safety dock)"), ("gripper", "the gripper settings (Gripper dock)"),
          ("arm", "the joints' velocity caps"))
 
@@ -69,21 +76,39 @@ class RobotSwitch(QObject):
         return session.loaded.label if session is not None else None
 
     # --- asking ------------------------------------------------------------------------------
-    def request(self, label: str) -> None:
-        """The Robot box chose `label`: confirm a live device, save or drop unsaved edits, switch."""
+    def request(self, label: str, action: str | None = None, *, then: Callable[[bool], None] | None = None,
+                kept: Callable[[str], None] | None = None) -> None:
+        """Switch to `label` (a name, name:variant or profile file): confirm a live device
+        (`action` says what for), save or drop unsaved edits, switch. Answered later, as the
+        questions are: then(opened) once switched (False: the profile has problems), or
+        kept(why) when the experimenter kept what is open."""
         if label == self.current():
+            if then is not None:
+                then(True)
             return
-        confirm_if_live(self.window, self.window.controller, f"Switch the robot to {label}? The pipeline and the "
-                        "renderer restart on it", lambda: self._unsaved_then_switch(label))
+        confirm_if_live(self.window, self.window.controller,
+                        action or f"Switch the robot to {label}? The pipeline and the renderer restart on it",
+                        lambda: self._unsaved_then_switch(label, then, kept),
+                        None if kept is None else lambda: kept(KEPT_DEVICES))
 
-    def _unsaved_then_switch(self, label: str) -> None:
+    def _unsaved_then_switch(self, label: str, then, kept) -> None:
         parts = unsaved_edits(self.window.controller)
         if parts:
-            self._offer_save(label, parts)
+            self._offer_save(label, parts, then, kept)
         else:
-            self.switch(label)
+            self._switch_then(label, then)
 
-    def _offer_save(self, label: str, parts: list[str]) -> None:
+    def _switch_then(self, label: str, then) -> None:
+        opened = self.switch(label)
+        if then is not None:
+            then(opened)
+
+    def _keep_edits(self, label: str, kept) -> None:
+        self.window.statusBar().showMessage(f"Not switched to {label}: {KEPT_EDITS}", 6000)
+        if kept is not None:
+            kept(KEPT_EDITS)
+
+    def _offer_save(self, label: str, parts: list[str], then=None, kept=None) -> None:
         w = self.window
         if self.question is not None:
             self.question.done(QMessageBox.StandardButton.Cancel)
@@ -101,25 +126,25 @@ class RobotSwitch(QObject):
         def answered(button: int) -> None:
             self.question = None
             if button == QMessageBox.StandardButton.Save:
-                self._save_then_switch(label)
+                self._save_then_switch(label, then, kept)
             elif button == QMessageBox.StandardButton.Discard:
-                self.switch(label)
+                self._switch_then(label, then)
             else:
-                w.statusBar().showMessage(f"Not switched to {label}: the edits are kept (unsaved)", 6000)
+                self._keep_edits(label, kept)
 
         box.finished.connect(answered)
         self.question = box
         box.show()
 
-    def _save_then_switch(self, label: str) -> None:
+    def _save_then_switch(self, label: str, then=None, kept=None) -> None:
         w = self.window
         w.edit_limits()
         dialog = getattr(w, "limits_dialog", None)
         if dialog is None:
+            self._keep_edits(label, kept)  # no dialog to save in: nothing switches unasked
             return
-        dialog.accepted.connect(lambda: self.switch(label))
-        dialog.rejected.connect(lambda: w.statusBar().showMessage(
-            f"Not switched to {label}: the edits are kept (unsaved)", 6000))
+        dialog.accepted.connect(lambda: self._switch_then(label, then))
+        dialog.rejected.connect(lambda: self._keep_edits(label, kept))
 
     # --- the switch ----------------------------------------------------------------------------
     def switch(self, label: str) -> bool:

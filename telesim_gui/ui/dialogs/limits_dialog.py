@@ -57,13 +57,11 @@ from telesim_gui.ui.panels.limits_groups import (
     set_up_plane_table,
     workspace_group,
 )
+from telesim_gui.ui.panels.widgets import MARKED_STYLE, mark_problem
 
 # Wide on purpose: a value out of range must reach the schema and get its message, not be clamped.
 NUMBER_RANGE = 1e4
 DECIMALS = 6
-MARKED_STYLE = """
-*[problem="true"] { border: 2px solid #b00020; background: #fde7ea; }
-"""
 JOINT_COLUMNS = (("lower", "Lower"), ("upper", "Upper"), ("velocity", "Velocity cap /s"),
                  ("acceleration", "Acceleration cap /s²"))
 
@@ -295,11 +293,7 @@ class LimitsDialog(QDialog):
         self.problems = problems
         marks = field_problems(problems, self.draft)
         for loc, widget in self._editors.items():
-            messages = marks.get(loc, [])
-            widget.setProperty("problem", bool(messages))
-            widget.setToolTip("\n".join(messages))
-            widget.style().unpolish(widget)
-            widget.style().polish(widget)
+            mark_problem(widget, "\n".join(marks.get(loc, [])))
         self.problem_list.clear()
         self.problem_list.addItems([str(p) for p in problems] + ([error] if error else []))
         count = len(problems)

@@ -2,7 +2,9 @@
 
 Every edit goes to LimitsModel, which validates it and hands it to the running pipeline; the
 panel only shows what the model holds, so a refused edit snaps back to the value in force and
-its reason appears at the bottom.
+its reason appears at the bottom. A refused plane normal is the exception (plane_table.py): it
+is built one component at a time, so it stays as typed, marked, with the normal still in force
+said under the table.
 """
 
 from __future__ import annotations
@@ -47,7 +49,9 @@ class SafetyPanel(QWidget):
     # --- building ----------------------------------------------------------------------------
     def _plane_group(self) -> QGroupBox:
         self.planes = PlaneTable(self.limits)
-        return planes_group(self.planes, self.add_plane)
+        group = planes_group(self.planes, self.add_plane)
+        group.layout().insertWidget(1, self.planes.problem)  # under the table, above Add plane
+        return group
 
     def _caps_group(self) -> QGroupBox:
         group = QGroupBox("Margin and speed caps")
@@ -130,6 +134,7 @@ class SafetyPanel(QWidget):
         self.refresh()
 
     def _on_rejected(self, refused: LimitsResult) -> None:
-        if refused.part == SAFETY:  # the gripper panel shows the gripper's
+        # The gripper panel shows the gripper's; the plane table says a normal's itself.
+        if refused.part == SAFETY and not self.planes.took(refused):
             self.rejection.setText(f"Not applied — {refused.message}")
         self.refresh()  # the refused value snaps back to the one in force

@@ -197,3 +197,20 @@ def start_polling(owner: QObject, ms: int, poll: Callable[[], None]) -> QTimer:
     timer.start()
     poll()
     return timer
+
+
+# A field with a problem, as the limits dialog and the Safety dock both mark it (a dynamic
+# property the style sheet picks out), so a refused value reads the same in both.
+MARKED_STYLE = """
+*[problem="true"] { border: 2px solid #b00020; background: #fde7ea; }
+"""
+
+
+def mark_problem(widget, why: str) -> None:
+    """Marked with `why` as its tooltip, or unmarked when `why` is empty."""
+    if bool(widget.property("problem")) == bool(why) and widget.toolTip() == why:
+        return
+    widget.setProperty("problem", bool(why))
+    widget.setToolTip(why)
+    widget.style().unpolish(widget)  # a dynamic property restyles only when polished again
+    widget.style().polish(widget)

@@ -7,6 +7,9 @@ virtual controller drives meanwhile), because stopping a participant's visit hel
 While a device is live (a pose source other than the virtual controller, a real robot), the
 window asks before switching away from it; the source is asked for without waiting, and its
 answer is reported when it comes.
+
+The robot switches as the Robot box switches it (ui/robot_switch.py): the loading state shows,
+and edits made in the docks and not saved are offered for saving first.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from telesim_gui.core.study.protocol import Condition
 from telesim_gui.core.teleop.requests import UseSource
 from telesim_gui.ui.confirm import confirm_if_live
 from telesim_gui.ui.pipeline_calls import submit
+from telesim_gui.ui.robot_switch import KEPT_DEVICES
 
 Report = Callable[[list[str]], None]
 
@@ -43,21 +47,28 @@ def set_up_condition(window, condition: Condition, report: Report) -> None:
         report(_gripper_problems(condition))
         return
 
-    def kept() -> None:
-        report([f"{where}: not set up — the connected devices were kept; switch the "
+    def kept(why: str = KEPT_DEVICES) -> None:
+        report([f"{where}: not set up — {why}; switch the "
                 f"{' and '.join(switches)} yourself before starting the phase"])
 
-    confirm_if_live(window, window.controller, f"{where} needs its {' and '.join(switches)}: switch now",
-                    lambda: _set_up(window, condition, report), kept)
-
-
-def _set_up(window, condition: Condition, report: Report) -> None:
-    where = f"Condition {condition.name}"
-    loaded = window.session.loaded if window.session is not None else None
-    if not robot_matches(loaded, condition.robot) and not window.open_profile(condition.robot):
-        report([f"{where}: the robot profile '{condition.robot}' cannot be opened (its problems are shown "
-                "in the window); choose a working profile before starting the phase"])
+    action = f"{where} needs its {' and '.join(switches)}: switch now"
+    if "robot" not in switches:
+        confirm_if_live(window, window.controller, action, lambda: _set_up_source(window, condition, report), kept)
         return
+
+    def switched(opened: bool) -> None:
+        if not opened:
+            report([f"{where}: the robot profile '{condition.robot}' cannot be opened (its problems are shown "
+                    "in the window); choose a working profile before starting the phase"])
+            return
+        _set_up_source(window, condition, report)  # the one question above covered the source too
+
+    # The window's own switch: it asks about a live device, offers unsaved edits, shows loading.
+    window.controls.robot_switch.request(condition.robot, action, then=switched, kept=kept)
+
+
+def _set_up_source(window, condition: Condition, report: Report) -> None:
+    where = f"Condition {condition.name}"
     problems = _gripper_problems(condition)
     if condition.source == "virtual" or window.controller is None:
         report(problems)
