@@ -21,10 +21,10 @@ from typing import Literal
 
 from telesim_gui.core.devices.driver import Driver, DriverContext, split_scheme
 
-Kind = Literal["source", "gripper", "output"]
+Kind = Literal["source", "gripper", "output", "camera"]
 GROUPS: dict[Kind, str] = {"source": "telesim_gui.pose_sources", "gripper": "telesim_gui.grippers",
-                           "output": "telesim_gui.robot_outputs"}
-WHAT = {"source": "pose source", "gripper": "gripper", "output": "robot output"}
+                           "output": "telesim_gui.robot_outputs", "camera": "telesim_gui.cameras"}
+WHAT = {"source": "pose source", "gripper": "gripper", "output": "robot output", "camera": "camera"}
 
 BUILTIN: dict[Kind, dict[str, str]] = {
     "source": {
@@ -47,6 +47,9 @@ BUILTIN: dict[Kind, dict[str, str]] = {
         "ros": "telesim_gui.core.devices.ros.robot_output:RosRobotOutput",
         "ur-rtde": "telesim_gui.core.devices.ur.ur_rtde_output:UrRtdeOutput",
         "udp-robot": "telesim_gui.core.devices.udp.udp_robot_output:UdpRobotOutput",
+    },
+    "camera": {
+        "camera": "telesim_gui.core.devices.camera.opencv_camera:OpenCVCamera",
     },
 }
 
