@@ -23,9 +23,15 @@ lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/lint-imports --no-cache
 
-# Regenerates the README's screenshot under a real X server (needs Debian's xvfb).
+# Regenerates the README's screenshots under a real X server (needs Debian's xvfb): the window on
+# a laptop's screen and a desktop's, Baxter and the limits dialog on the laptop's, study mode and
+# replay on the desktop's (`telesim-gui screenshots --help`; each scene in folders of its own).
+SHOTS := resources/screenshots
 screenshot: $(STAMP)
-	xvfb-run -a -s "-screen 0 1280x800x24" $(BIN)/telesim-gui --screenshot resources/screenshots/main-window.png
+	xvfb-run -a -s "-screen 0 1366x768x24" $(BIN)/telesim-gui screenshots $(SHOTS) --size 1366x768 \
+		--scene main --scene baxter --scene limits
+	xvfb-run -a -s "-screen 0 1920x1080x24" $(BIN)/telesim-gui screenshots $(SHOTS) --size 1920x1080 \
+		--scene main --scene study --scene replay
 
 # The desktop bundle (installer/README.md): dist/telesim-gui/, one folder, run without Python.
 BUNDLE_STAMP := $(VENV)/.bundle-stamp

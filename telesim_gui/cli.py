@@ -34,6 +34,7 @@ COMMANDS = {
     "export": "study:export",
     "replay": "window:replay",
     "recording": "recording:recording",
+    "screenshots": "screenshots:screenshots",
 }
 
 
@@ -50,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_robot(sub)
     _add_protocol(sub)
     _add_recording(sub)
+    _add_screenshots(sub)
     return parser
 
 
@@ -66,6 +68,9 @@ def _add_window_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gripper", dest="gui_gripper", metavar="G", help="gripper (default: simulated)")
     parser.add_argument("--allow-real-robot", action="store_true",
                         help="let --source autopilot drive a robot output that is not simulated")
+    parser.add_argument("--camera", dest="gui_cameras", action="append", metavar="SPEC",
+                        help="a camera for the Cameras dock (camera:0, camera:file=PATH, camera:http://…); "
+                             "repeat for several; in place of the remembered ones")
 
 
 def _add_run(sub) -> None:
@@ -97,6 +102,8 @@ def _add_benches(sub) -> None:
     bench_gui.add_argument("--robot", dest="bench_robot", default=None)
     bench_gui.add_argument("--seconds", type=float, default=20.0)
     bench_gui.add_argument("--script", default="figure8", help="built-in script driving the pipeline")
+    bench_gui.add_argument("--cameras", type=int, default=0, metavar="N",
+                           help="N simulated 640x480 30 fps cameras in the Cameras dock during the run")
     bench_gui.add_argument("--json", action="store_true")
     estop = sub.add_parser("bench-estop", help="how fast the E-stop stops every output, over many trips")
     estop.add_argument("--robot", dest="estop_robot", default=None, help="profile name or YAML file (default ur3_t42)")
@@ -182,6 +189,15 @@ def _add_recording(sub) -> None:
     repair.add_argument("file", type=Path, metavar="FILE", help="the recording (.mcap)")
     repair.add_argument("--out", dest="repair_out", type=Path, metavar="FILE",
                         help="write the repaired recording here and leave FILE as it is (default: in place)")
+
+
+def _add_screenshots(sub) -> None:
+    shots = sub.add_parser("screenshots", help="the README's pictures: the window, study mode, replay, as PNG files")
+    shots.add_argument("out", type=Path, metavar="DIR", help="folder for the PNG files (created if missing)")
+    shots.add_argument("--size", metavar="WxH",
+                       help="window size in pixels, e.g. 1366x768 (default: the screen's free area)")
+    shots.add_argument("--scene", dest="scenes", action="append", metavar="NAME",
+                       help="main, study, replay, baxter or limits; repeat for several (default: all)")
 
 
 def main(argv: list[str] | None = None) -> int:

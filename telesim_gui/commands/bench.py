@@ -36,6 +36,8 @@ def bench_gui(args) -> int:
 
     if not args.seconds > 0:
         return bad(["bench-gui: --seconds must be positive"])
+    if args.cameras < 0:
+        return bad(["bench-gui: --cameras must be 0 or more"])
     if args.script not in SCRIPTS:
         return bad([f"bench-gui: --script: unknown script '{args.script}' (built-in: {', '.join(SCRIPTS)})"])
     loaded, code = load_or_bad(args.bench_robot)
@@ -46,7 +48,7 @@ def bench_gui(args) -> int:
 
     ref = str(loaded.path) if loaded.origin == "file" else loaded.label
     try:
-        result = bench_window(ref, args.seconds, args.renderer, args.script,
+        result = bench_window(ref, args.seconds, args.renderer, args.script, cameras=args.cameras,
                               progress=None if args.json else (lambda m: print(f"  {m}…", file=sys.stderr)))
     except RuntimeError as exc:
         return bad([f"bench-gui: {exc}"])

@@ -22,6 +22,10 @@ def gui(args) -> int:
     refused = refuse_autopilot_on_a_real_robot(args.gui_source, args.gui_output, args.allow_real_robot)
     if refused:
         return bad([refused])
+    cameras = list(getattr(args, "gui_cameras", None) or [])
+    refused_cameras = camera_problems(cameras)
+    if refused_cameras:
+        return bad(refused_cameras)
     no_display = display_problem()
     if no_display:
         return bad([no_display])
@@ -29,6 +33,8 @@ def gui(args) -> int:
 
     devices = {kind: spec for kind, spec in (("source", args.gui_source), ("output", args.gui_output),
                                               ("gripper", args.gui_gripper)) if spec}
+    if cameras:
+        devices["camera"] = cameras  # the Cameras dock's, in place of the remembered ones
     return run_gui(robot=args.robot, renderer=args.renderer, screenshot=args.screenshot, quit_after=args.quit_after,
                    devices=devices)
 
@@ -63,6 +69,22 @@ def refuse_autopilot_on_a_real_robot(source: str | None, output: str | None, all
         return None
     return (f"--source autopilot: the autopilot would drive a real robot ({output}); "
             "give --allow-real-robot if that is meant")
+
+
+def camera_problems(specs: list[str]) -> list[str]:
+    """One line for each --camera that names no camera (checked before any window opens; a
+    camera that is named well but cannot be opened is the Cameras dock's to show)."""
+    from telesim_gui.core.devices.camera.camera_report import shown_spec
+    from telesim_gui.core.devices.camera.camera_set import MAX_CAMERAS, spec_problem
+
+    specs = [spec.strip() for spec in specs]
+    problems = [f"--camera: {problem}" for problem in map(spec_problem, specs) if problem]
+    repeated = sorted({shown_spec(s) for s in specs if specs.count(s) > 1})
+    if repeated:
+        problems.append(f"--camera: {', '.join(repeated)} given more than once")
+    if len(specs) > MAX_CAMERAS:
+        problems.append(f"--camera: {len(specs)} cameras given; the window shows at most {MAX_CAMERAS}")
+    return problems
 
 
 def display_problem(env=None, platform: str = sys.platform) -> str | None:

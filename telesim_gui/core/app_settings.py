@@ -16,6 +16,10 @@ from telesim_gui.core.paths import user_config_dir
 
 FILE_NAME = "settings.json"
 MAX_BYTES = 1_000_000  # a real one is ~2 kB (the window layout as base64): past this it is not ours
+# The camera dock's specs (ui/camera_dock.py): kept as typed, checked when they are opened. A
+# list this long, or a spec this long, is not one a person typed.
+MAX_REMEMBERED_CAMERAS = 16
+MAX_CAMERA_SPEC = 2000
 
 
 @dataclass
@@ -25,7 +29,11 @@ class AppSettings:
     window_state: str = ""  # base64 from QMainWindow.saveState()
     view: str = ""
     first_run_seen: bool = False  # the twin view's getting-started card was shown (ui/first_run_overlay.py)
+    cameras: list[str] = field(default_factory=list)  # the camera dock's specs, in its order
     extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.cameras = camera_specs(self.cameras)
 
     @staticmethod
     def path() -> Path:
@@ -62,3 +70,15 @@ class AppSettings:
         tmp = path.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(asdict(self), indent=2), encoding="utf-8")
         os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a file
+
+
+def camera_specs(value) -> list[str]:
+    """The camera specs a settings file holds, as a list of distinct non-empty strings: anything
+    else there (a file edited by hand, another version's) is left out, not fatal."""
+    if not isinstance(value, list | tuple):
+        return []
+    specs: list[str] = []
+    for item in value[:MAX_REMEMBERED_CAMERAS]:
+        if isinstance(item, str) and item.strip() and len(item) <= MAX_CAMERA_SPEC and item.strip() not in specs:
+            specs.append(item.strip())
+    return specs

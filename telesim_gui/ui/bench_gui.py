@@ -7,6 +7,10 @@ GUI runs, resident memory (the app plus its renderer process), and — in the sa
 same scene and size — the frame rates the app's renderer and TinyRenderer give with no frame cap.
 Before all that it times the window's start, cold (in an empty cache folder) and warm (the same
 folder again): to a ready pipeline and to the first painted frame.
+
+With `cameras` (N), the Cameras dock shows N simulated cameras throughout the measured run:
+640x480 30 fps video files made for the run, so the figures say what the camera views cost the
+window (its painted fps beside the cameras' own painted, captured and dropped frames).
 """
 
 from __future__ import annotations
@@ -247,10 +251,10 @@ def _close(app: QApplication, window: MainWindow) -> None:
 
 
 def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "auto", script: str = "figure8",
-              progress=None) -> dict:
+              progress=None, cameras: int = 0) -> dict:
     app = QApplication.instance() or QApplication(sys.argv[:1])
     say = progress or (lambda _m: None)
-    with _empty_cache():
+    with _empty_cache() as folder:
         say("starting cold (empty cache)")
         window, cold = _open_timed(app, robot, renderer)
         _close(app, window)
@@ -258,12 +262,88 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         window, warm = _open_timed(app, robot, renderer)
         try:
             _drive(app, window, script, say)
+            specs = _show_cameras(app, window, cameras, folder, say)
+            before = _camera_counts(window, specs)
             result = _measure(app, window, seconds, say)
+            if specs:
+                result["cameras"] = _camera_figures(window, specs, before, result["seconds"])
             result["startup_s"] = {"cold": cold, "warm": warm}
             result.update(_compare_uncapped(app, window, say))
             return result
         finally:
             _close(app, window)
+
+
+CAMERA_SIZE, CAMERA_FPS, CAMERA_FRAMES = (640, 480), 30.0, 90
+
+
+def _camera_video(path: Path, shade: int) -> Path:
+    """A 640x480 30 fps MJPEG file of a bar sweeping across a gradient: the simulated camera."""
+    from telesim_gui.core.devices.camera.opencv_reader import load_cv2
+
+    try:
+        cv2 = load_cv2()
+    except ConnectionError as exc:
+        raise RuntimeError(f"--cameras: {exc}") from None
+    w, h = CAMERA_SIZE
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), CAMERA_FPS, (w, h))
+    if not writer.isOpened():
+        raise RuntimeError(f"--cameras: cannot write the test video {path}")
+    ramp = np.linspace(0, 255, w, dtype=np.uint8)
+    for i in range(CAMERA_FRAMES):
+        image = np.empty((h, w, 3), np.uint8)
+        image[...] = ramp[None, :, None]
+        image[..., 0] = shade
+        x = i * w // CAMERA_FRAMES
+        image[:, x:x + 24] = 255
+        writer.write(image)
+    writer.release()
+    return path
+
+
+def _show_cameras(app: QApplication, window: MainWindow, n: int, folder: Path, say) -> list[str]:
+    """N simulated cameras in the window's Cameras dock, in front, each painting."""
+    if n <= 0:
+        return []
+    say(f"opening {n} simulated camera(s) in the Cameras dock")
+    specs = [f"camera:file={_camera_video(folder / f'camera{i}.avi', 60 * i)}" for i in range(n)]
+    dock = window.camera_dock
+    problems = dock.panel.open(specs)
+    if problems:
+        raise RuntimeError("--cameras: " + "; ".join(problems))
+    dock.show()
+    dock.raise_()
+    tiles = [dock.panel.tiles[spec] for spec in specs]
+    if not _spin(app, READY_TIMEOUT_S, lambda: all(t.picture.painted_frames > 0 for t in tiles)):
+        raise RuntimeError("--cameras: the Cameras dock painted no picture: "
+                           + "; ".join(r.line for r in dock.cameras.reports()))
+    return specs
+
+
+def _camera_counts(window: MainWindow, specs: list[str]) -> list[tuple[int, int, int]]:
+    """(painted, captured, dropped) of each camera now."""
+    counts = []
+    for spec in specs:
+        status = window.camera_dock.cameras.camera(spec).status()
+        counts.append((window.camera_dock.panel.tiles[spec].picture.painted_frames, status.captured, status.dropped))
+    return counts
+
+
+def _camera_figures(window: MainWindow, specs: list[str], before: list, seconds: float) -> dict:
+    after = _camera_counts(window, specs)
+    return {"count": len(specs), "size": list(CAMERA_SIZE), "fps": CAMERA_FPS,
+            "painted_fps": [(a[0] - b[0]) / seconds for a, b in zip(after, before, strict=True)],
+            "captured_fps": [(a[1] - b[1]) / seconds for a, b in zip(after, before, strict=True)],
+            "dropped": [a[2] - b[2] for a, b in zip(after, before, strict=True)]}
+
+
+def _format_cameras(c: dict) -> list[str]:
+    def each(values) -> str:
+        return ", ".join(f"{v:.1f}" for v in values)
+
+    return [f"  cameras: {c['count']} × {c['size'][0]}×{c['size'][1]} {c['fps']:g} fps files: painted "
+            f"{each(c['painted_fps'])} fps, captured {each(c['captured_fps'])} fps, dropped "
+            f"{', '.join(str(d) for d in c['dropped'])}"]
 
 
 def format_bench_gui(r: dict) -> str:
@@ -282,4 +362,5 @@ def format_bench_gui(r: dict) -> str:
         "first frame {cold[first_frame]:.1f} cold, {warm[first_frame]:.1f} warm".format(**r["startup_s"]),
         f"  same scene, no frame cap: {r['uncapped'].get('fps', float('nan')):.1f} fps with {r['renderer']}, "
         f"{r['tiny'].get('fps', float('nan')):.1f} fps with TinyRenderer → {r['speedup_vs_tiny']:.1f}×",
+        *(_format_cameras(r["cameras"]) if "cameras" in r else []),
     ])

@@ -32,6 +32,7 @@ from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui import render_fit, window_geometry
+from telesim_gui.ui.camera_dock import CameraDock
 from telesim_gui.ui.controls import WindowControls
 from telesim_gui.ui.docks import Docks
 from telesim_gui.ui.input_guard_filter import InputGuard
@@ -60,7 +61,8 @@ class MainWindow(QMainWindow):
         """`remember`: read and write the user's settings file (tests pass False).
         `offer_recovery`: once shown, offer the default study's interrupted sessions (default:
         as `remember`; see offer_study_recovery). `devices`: {"source"|"output"|"gripper": spec}
-        to connect once the pipeline is up (the command line's --source, --output, --gripper)."""
+        to connect once the pipeline is up (the command line's --source, --output, --gripper),
+        and "camera": [spec, …] for the Cameras dock in place of the remembered ones (--camera)."""
         super().__init__()
         self.setWindowTitle("TELESIM-GUI")
         self.prefer_renderer = renderer
@@ -96,6 +98,8 @@ class MainWindow(QMainWindow):
             view.render_pixels = pixels[0] * pixels[1]
             view.render_size_wanted.connect(lambda w, h, fit=fit: fit(self, w, h))
         self._build_study()
+        cameras = self.start_devices.pop("camera", None)
+        self.camera_dock = CameraDock(self, self.settings.cameras if cameras is None else cameras)
         self.pipeline_watch = PipelineWatch(self, self.banner)
         self.renderer_watch = RendererWatch(self)
         self.input_guard = InputGuard(self, self.controls.trigger_estop, self.virtual_key)
@@ -364,6 +368,7 @@ class MainWindow(QMainWindow):
             except OSError as exc:
                 self.statusBar().showMessage(f"settings not saved: {exc}", 5000)
         self.recordings.close()  # replay windows and their renderer processes go with it
+        self.camera_dock.close_cameras()
         self._stop_twin()
         self.input_guard.remove()
         super().closeEvent(event)

@@ -61,3 +61,33 @@ def test_the_autopilot_is_built_on_the_sessions_task_and_refuses_a_real_robot(lo
 def test_the_error_for_an_unknown_source_lists_the_devices_as_before():
     with pytest.raises(ValueError, match=r"is not a pose source this build has \(known: script, udp, replay"):
         registry.find("source", "tcp://x")
+
+
+def test_a_stalled_autopilot_resumes_where_it_was_instead_of_leaping_ahead(loaded, monkeypatch):
+    # A thread the kernel kept waiting 2 s (a loaded machine): the operator's clock moves on by
+    # at most MAX_STEP_S, so its hand does not leap along its path past the 5 cm jump guard.
+    from telesim_gui.core.task import autopilot_source
+
+    real = autopilot_source.time.monotonic
+    offset = [0.0]
+    monkeypatch.setattr(autopilot_source.time, "monotonic", lambda: real() + offset[0])
+    seen: list[float] = []
+    source = AutopilotSource(loaded, task=None, arm_q=lambda: None)
+
+    class Pilot:
+        def update(self, t, tcp, allowed, bound):
+            seen.append(t)
+            if len(seen) == 5:
+                offset[0] += 2.0  # the stall
+            if len(seen) == 12:
+                source._stop.set()
+
+    class Task:
+        def tcp_pose(self):
+            return HOME
+
+    source.pilot, source.task = Pilot(), Task()
+    source._think()
+    steps = [b - a for a, b in zip(seen, seen[1:], strict=False)]
+    assert len(seen) == 12 and max(steps) <= autopilot_source.MAX_STEP_S + 1e-9
+    assert all(step >= 0 for step in steps)

@@ -1,8 +1,8 @@
 """Recordings that survive a kill: real `telesim-gui` processes and the window's pipeline process,
 stopped with real signals. SIGTERM and SIGINT close the recording with its summary, nothing lost
 against the commands CSV; after SIGKILL the file is still one the mcap library reads — make_reader
-and the non-seeking reader — short of at most the last second, and `recording repair` gives it
-its summary back. Every wait is bounded by a condition; no speed is asserted. (autopilot's SIGTERM and SIGINT:
+and the non-seeking reader — short of at most the last second: the recording's own writer process
+finishes it with its summary, and when that is killed too `recording repair` gives it back. Every wait is bounded by a condition; no speed is asserted. (autopilot's SIGTERM and SIGINT:
 test_autopilot_signals.py.)"""
 
 from __future__ import annotations
@@ -92,12 +92,39 @@ def test_a_stopping_signal_closes_runs_recording_with_its_summary_and_loses_noth
     assert len(times) > 400 and times[-1] == pytest.approx(last_csv_time(commands), abs=1e-6)
 
 
-def test_after_sigkill_runs_recording_reads_with_mcap_short_of_at_most_a_second(tmp_path, capsys):
+def test_after_sigkill_of_run_its_writer_finishes_the_recording_short_of_at_most_a_second(tmp_path):
+    # The recording is written by a process of its own (core/recording/recorder_process.py): when
+    # `run` is killed, the writer reads end of file, writes what came and the summary, and exits.
     record, commands = tmp_path / "x.mcap", tmp_path / "c.csv"
     proc = start("run", "--headless", "--source", "script:figure8", "--record", str(record),
                  "--commands-csv", str(commands))
     signal_once(proc, signal.SIGKILL, lambda: commands.exists() and commands.stat().st_size > 60_000)
     assert proc.returncode == -signal.SIGKILL
+    assert wait_for(lambda: has_summary(record), timeout=60)
+    messages = read_with_mcap(record)
+    times = recorded_command_times(record)
+    assert messages > len(times) > 400
+    assert last_csv_time(commands) - times[-1] <= LOST_AT_MOST_S
+    with record.open("rb") as fh:
+        assert make_reader(fh).get_summary().statistics.message_count == messages
+
+
+def test_after_sigkill_of_run_and_its_writer_the_recording_reads_and_repairs(tmp_path, capsys):
+    # As a power cut would: the whole process group at once, so nobody writes the summary.
+    record, commands = tmp_path / "x.mcap", tmp_path / "c.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "telesim_gui", "run", "--headless", "--source",
+                             "script:figure8", "--record", str(record), "--commands-csv", str(commands)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert wait_for(lambda: commands.exists() and commands.stat().st_size > 60_000, timeout=120)
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    time.sleep(0.5)  # the group's last process gone: the file no longer changes
     messages = read_with_mcap(record)  # before: RecordLengthLimitExceeded from make_reader
     times = recorded_command_times(record)
     assert messages > len(times) > 400
@@ -162,14 +189,15 @@ def test_a_stopping_signal_to_the_pipeline_process_closes_its_recording(pipeline
         assert make_reader(fh).get_summary().statistics.message_count == read_with_mcap(path) > 2000
 
 
-def test_after_sigkill_the_pipeline_process_recording_reads_with_mcap(pipeline_process, tmp_path):
+def test_after_sigkill_the_pipeline_process_recording_is_finished_by_its_writer(pipeline_process, tmp_path):
     path = tmp_path / "window.mcap"
     _record_in(pipeline_process, path, written=2000)
     pipeline_process.poll()
     os.kill(pipeline_process.pid, signal.SIGKILL)
     assert wait_for(lambda: _dead(pipeline_process), timeout=60)
     last_seen = pipeline_process.latest.get().t  # the last command the window saw, pipeline time
+    # Its recording's writer is a process of its own: it sees end of file and finishes the file.
+    assert wait_for(lambda: has_summary(path), timeout=60)
     assert read_with_mcap(path) > 1000  # before: RecordLengthLimitExceeded from make_reader
-    assert not has_summary(path)
     times = recorded_command_times(path)
     assert times and last_seen - times[-1] <= LOST_AT_MOST_S

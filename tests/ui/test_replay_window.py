@@ -145,3 +145,11 @@ def test_a_click_on_the_timeline_jumps_to_the_clicked_time(window, qtbot):
     assert markers.marker_at(x) is None
     qtbot.mouseClick(markers, Qt.MouseButton.LeftButton, pos=QPoint(x, 8))
     assert window.playback.now() == pytest.approx(start + (x - markers.margin) / usable * duration, abs=pixel_s)
+
+
+def test_a_wide_window_draws_the_twin_at_the_views_aspect(window, qtbot):
+    # Before, the replay kept its 4:3 picture and stretched it over the view: cut and blocky.
+    window.resize(1600, 700)
+    qtbot.waitUntil(lambda: tuple(window.renderer.size) == window.twin_view.wanted_render_size(), timeout=10_000)
+    width, height = window.renderer.size
+    assert abs(width / height - window.twin_view.width() / window.twin_view.height()) < 0.05

@@ -52,7 +52,7 @@ def test_the_main_window_scene_writes_the_window_with_its_twin_drawn(qapp, tmp_p
 @pytest.mark.parametrize(("argv", "line"), [
     (["--size", "1366by768"], "--size: '1366by768' is not WIDTHxHEIGHT"),
     (["--size", "0x768"], "--size: 0x768 is outside"),
-    (["--scene", "lobby"], "--scene: no scene 'lobby' (scenes: main, study, replay)"),
+    (["--scene", "lobby"], "--scene: no scene 'lobby' (scenes: main, study, replay, baxter, limits)"),
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, line):
     assert main(["screenshots", str(tmp_path / "shots"), *argv]) == 2

@@ -130,12 +130,12 @@ def _open_files(rig: Rig, stack: ExitStack, sinks: list) -> None:
 
 
 def open_recorder(path, metadata: dict, stack: ExitStack):
-    """A SessionRecorder on `path`, closed (with its summary) by the stack; RigError if the file
-    cannot be written."""
-    from telesim_gui.core.recording.recorder import SessionRecorder
+    """The session's recorder on `path` (written in a process of its own where it can be),
+    closed (with its summary) by the stack; RigError if the file cannot be written."""
+    from telesim_gui.core.recording.recorder_process import open_session_recorder
 
     try:
-        recorder = SessionRecorder(path, metadata)
+        recorder = open_session_recorder(path, metadata)
     except OSError as exc:
         raise RigError("record", f"{path}: cannot be written ({exc.strerror})", bad_input=True) from exc
     stack.callback(recorder.close)

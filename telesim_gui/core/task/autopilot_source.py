@@ -19,6 +19,8 @@ from telesim_gui.core.messages.sample import PoseSample
 from telesim_gui.core.task.headless import SAMPLE_HZ, build_autopilot
 from telesim_gui.core.task.task_twin import TaskTwin
 
+# At the operator's 0.25 m/s, 60 ms is 1.5 cm: well inside the pipeline's 5 cm jump guard.
+MAX_STEP_S = 0.06
 REAL_ROBOT = ("the autopilot would drive a real robot ({output}): it moves the arm by itself; "
               "confirm to allow it")
 
@@ -76,12 +78,18 @@ class AutopilotSource(PoseSource):
         self._set_state("disconnected")
 
     def _think(self) -> None:
-        start = time.monotonic()
+        start = last = pilot_t = time.monotonic()
         k = 0
         try:
             while not self._stop.is_set():
+                # The operator's own clock moves at most MAX_STEP_S an update: a thread the
+                # kernel kept waiting (a loaded machine) resumes where it was, slower, instead
+                # of its hand leaping ahead along the path and tripping the jump guard.
                 now = time.monotonic()
-                self._pilot_state = self.pilot.update(now, self.task.tcp_pose(), allowed=self.allowed(), bound=self.bound())
+                pilot_t += min(now - last, MAX_STEP_S)
+                last = now
+                self._pilot_state = self.pilot.update(pilot_t, self.task.tcp_pose(), allowed=self.allowed(),
+                                                      bound=self.bound())
                 k = max(k + 1, int((time.monotonic() - start) * SAMPLE_HZ))
                 self._stop.wait(max(start + k / SAMPLE_HZ - time.monotonic(), 0.0))
         except Exception as exc:  # noqa: BLE001 - the panel shows why the autopilot stopped

@@ -198,8 +198,8 @@ class TeleopController:
     def stop_recording(self) -> str:
         return self.recordings.stop()
 
-    def record_study_event(self, event) -> None:
-        self.recordings.event(event)
+    def record_study_event(self, event, t: float | None = None) -> None:
+        self.recordings.event(event, t)
 
     def recording_status(self) -> RecordingStatus:
         return self.recordings.status()

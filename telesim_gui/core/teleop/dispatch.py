@@ -28,7 +28,7 @@ HANDLERS: dict[type, Callable] = {
     rq.Post: lambda c, r: c.post(r.command),
     rq.ResetCubes: lambda c, r: c.reset_cubes(),
     rq.PlaceCube: lambda c, r: c.task.place_cube(r.name, r.position, r.orientation),
-    rq.RecordStudyEvent: lambda c, r: c.record_study_event(r.event),
+    rq.RecordStudyEvent: lambda c, r: c.record_study_event(r.event, r.t),
     rq.ResetEStop: lambda c, r: c.reset_estop(r.seq).wait(0),
     rq.CycleTimes: lambda c, r: c.cycle_times(r.last),
     rq.Virtual: _virtual,

@@ -19,6 +19,7 @@ SIGTERM and SIGINT stop every output, close the recording with its summary and e
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import queue
 import signal
@@ -28,10 +29,12 @@ import traceback
 from multiprocessing import connection, parent_process
 
 from telesim_gui.core.motion.realtime import promote_current_thread, wanted_priority
+from telesim_gui.core.recording import writer_start
 
 SNAPSHOT_HZ = 60.0  # the window paints at ≤ 60 fps; each snapshot costs ~0.2 ms of lock
 CYCLE_WAIT_S = 0.01  # a stopped or stalled loop must not stop the snapshots (they carry its error)
 ESTOP_PRIORITY_ABOVE_LOOP = 5
+STANDBY_AFTER_S = 2.0  # after ready: the recording writer started ahead (see _standby_writer_soon)
 
 
 def serve(ref: str, conn: connection.Connection, estop_conn: connection.Connection, estop_shared,
@@ -47,6 +50,7 @@ def serve(ref: str, conn: connection.Connection, estop_conn: connection.Connecti
         return
     problems = controller.reconnect(start.get("devices") or {})
     send(("ready", os.getpid(), problems))
+    _standby_writer_soon()
     threading.Thread(target=_watch_estop, args=(controller, estop_conn, stop), name="estop", daemon=True).start()
     threading.Thread(target=_listen, args=(controller, conn, send, stop), name="requests", daemon=True).start()
     try:
@@ -55,8 +59,18 @@ def serve(ref: str, conn: connection.Connection, estop_conn: connection.Connecti
         # Outputs first, as an E-stop would: whatever ends this process, nothing moves after it.
         controller.estop.trip("the pipeline's process is stopping")
         controller.stop()
+        writer_start.close_standby()
         with contextlib.suppress(OSError):
             conn.close()
+
+
+def _standby_writer_soon() -> None:
+    """A recording's writer process started ahead, so a study phase's recording opens in
+    milliseconds, not the second a new interpreter takes; a little after ready, so its start
+    does not compete with the window's first picture."""
+    timer = threading.Timer(STANDBY_AFTER_S, writer_start.prepare_standby)
+    timer.daemon = True
+    timer.start()
 
 
 def _sender(conn):
@@ -125,7 +139,7 @@ def _answer(controller, request):
 
 
 def _listen(controller, conn, send, stop: threading.Event) -> None:
-    from telesim_gui.core.teleop.requests import SLOW
+    from telesim_gui.core.teleop.requests import IN_ORDER_WITH_SLOW, SLOW
 
     slow: queue.SimpleQueue = queue.SimpleQueue()
 
@@ -147,7 +161,9 @@ def _listen(controller, conn, send, stop: threading.Event) -> None:
             stop.set()
             return
         _, request_id, request = message
-        if isinstance(request, SLOW):
+        if isinstance(request, IN_ORDER_WITH_SLOW):
+            request = dataclasses.replace(request, t=controller.runner.now())
+        if isinstance(request, SLOW + IN_ORDER_WITH_SLOW):
             slow.put((request_id, request))
             continue
         ok, value = _answer(controller, request)

@@ -3,8 +3,8 @@ study's phases start and stop it; every released command, sample, target, hold, 
 the robot and the gripper report and the cubes go into one MCAP file, and the window forwards
 the study events it logs.
 
-cycle() runs on the pipeline's thread and only picks values out (queue puts); encoding and disk
-I/O are the recorder's thread's.
+cycle() runs on the pipeline's thread and only picks values out (deque appends); encoding and
+disk I/O happen in the recorder's own process (core/recording/recorder_process.py).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from telesim_gui.core.recording.recorder import SessionRecorder
+from telesim_gui.core.recording.recorder_process import open_session_recorder
 from telesim_gui.core.recording.taps import DeviceTap, PipelineTap, record_cubes, record_study_event
 
 CUBES_EVERY = 50  # cycles: the cubes at 10 Hz are plenty to see a tower rise and fall
@@ -34,7 +34,7 @@ class LiveRecording:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self.recorder = SessionRecorder(path, metadata)
+        self.recorder = open_session_recorder(path, metadata)
         self.pipeline_tap = PipelineTap(self.recorder, joint_names)
         self.devices = DeviceTap(self.recorder, joint_names)
         self._cycle = 0

@@ -36,11 +36,12 @@ class RecordingLink:
         self._last_summary = recording.close()
         return self._last_summary
 
-    def event(self, event) -> None:
-        """A study event the window logged, into the recording at the pipeline's time."""
+    def event(self, event, t: float | None = None) -> None:
+        """A study event the window logged, into the recording at the pipeline's time (`t`,
+        when it arrived; now if not given)."""
         recording = self.recording
         if recording is not None:
-            recording.event(self._c.runner.now(), event)
+            recording.event(self._c.runner.now() if t is None else t, event)
 
     def status(self) -> RecordingStatus:
         recording = self.recording

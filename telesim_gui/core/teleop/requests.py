@@ -75,7 +75,11 @@ class PlaceCube:
 
 @dataclass(frozen=True)
 class RecordStudyEvent:
+    """`t`: the pipeline's time when the request arrived (the process stamps it), so an event
+    queued behind a recording's start is recorded when it happened, not when its turn came."""
+
     event: object
+    t: float | None = None
 
 
 @dataclass(frozen=True)
@@ -106,3 +110,6 @@ VIRTUAL_ACTIONS = ("nudge", "move_to", "set_pose", "set_grip", "set_engage")
 # Requests that may take long (a device opening, a file closing): the process applies them on a
 # thread of their own, so a hung network share or driver cannot hold up an engage or a reset.
 SLOW = (UseSource, UseOutput, UseGripper, StartRecording, StopRecording)
+# Kept in order with the recordings' start and stop (so the event logged right after a phase
+# starts lands in that phase's recording): stamped on arrival, then applied on the same thread.
+IN_ORDER_WITH_SLOW = (RecordStudyEvent,)

@@ -61,6 +61,7 @@ class ReplayWindow(QMainWindow):
                                            on_change_only=True)
             aspect = RENDER_SIZE[0] / RENDER_SIZE[1]
             self.renderer.set_camera(camera.preset(loaded.profile, camera.PRESETS[0], aspect))
+            self.twin_view.render_size_wanted.connect(self._fit_render)
         else:
             self.twin_view.set_message("no renderer")
         self._timer = QTimer(self)
@@ -68,6 +69,18 @@ class ReplayWindow(QMainWindow):
         self._timer.timeout.connect(self._tick)
         self._timer.start()
         self.show_time(timeline.start)
+
+    def _fit_render(self, width: int, height: int) -> None:
+        """Drawn at the view's aspect, as the main window's twin (ui/render_fit.py): a 4:3
+        picture stretched over a wide view was cut at the top and blocky."""
+        r = self.renderer
+        if r is None or (width, height) == tuple(r.size):
+            return
+        profile = self.loaded.profile
+        framed = r.camera() == camera.preset(profile, camera.PRESETS[0], r.size[0] / r.size[1])
+        r.resize(width, height)
+        if framed:
+            r.set_camera(camera.preset(profile, camera.PRESETS[0], width / height))
 
     # --- building -------------------------------------------------------------------------------
     def _build_central(self) -> None:

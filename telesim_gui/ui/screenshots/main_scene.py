@@ -27,6 +27,7 @@ PIPELINE_RUNNING_HZ = 100  # what the window's own screenshot mode calls a runni
 HAND_MOVES = ((Qt.Key.Key_Left, 24), (Qt.Key.Key_PageDown, 14), (Qt.Key.Key_Up, 8))
 KEY_GAP_S = 0.03  # as a held key repeats: the hand glides, the pipeline follows at its caps
 TRACKED_S = 1.5  # the arm reaching the hand at the speed caps, and a plot's worth of it
+MAX_ENGAGES = 20  # past this many holds the PC is too busy for the scene: said, not retried for ever
 
 
 def window_ready(window: MainWindow):
@@ -42,10 +43,11 @@ def window_ready(window: MainWindow):
     return ready
 
 
-def open_main_window(size: tuple[int, int], renderer: str = "auto") -> MainWindow:
-    """A shown main window at `size`, its pipeline running and its twin drawn, its panels polled.
-    It reads and writes no settings (remember=False) and offers no interrupted study."""
-    window = MainWindow(renderer=renderer, remember=False, offer_recovery=False)
+def open_main_window(size: tuple[int, int], renderer: str = "auto", robot: str | None = None) -> MainWindow:
+    """A shown main window at `size` on `robot` (default: the default profile), its pipeline
+    running and its twin drawn, its panels polled. It reads and writes no settings
+    (remember=False) and offers no interrupted study."""
+    window = MainWindow(robot=robot, renderer=renderer, remember=False, offer_recovery=False)
     try:
         window.show()
         QApplication.processEvents()  # the window's own first placing (on show) comes before ours
@@ -65,9 +67,34 @@ def settle_on(window: MainWindow) -> None:
     wait_until(window_ready(window), "the main window's twin drawn after its panels updated")
 
 
+def keep_engaged(window: MainWindow):
+    """A check that engages again (E, as the experimenter would) when a hold closed the window's
+    gate — on a busy PC a stalled pipeline process trips its watchdog, or the autopilot's hand
+    outruns it and trips the jump guard, and the pipeline lets go, as it must — and is True
+    while the arm tracks, engaged, as the status bar says."""
+    engages = [0]
+
+    def engaged() -> bool:
+        status = window.controller.status()
+        if status.estopped:
+            raise SceneFailed(f"the E-stop tripped ({status.hold_reason})")
+        # Pressed only once the Engage action shows the closed gate: pressed while it still shows
+        # it open, the toggle would be a release.
+        if not status.operator_enabled and not window.engage_action.isChecked():
+            if engages[0] >= MAX_ENGAGES:
+                raise SceneFailed(f"the pipeline let go {MAX_ENGAGES} times ({status.hold_reason})")
+            engages[0] += 1
+            window.engage_action.trigger()
+            return False
+        return status.engaged and window.state_label.text() == "ENGAGED"
+
+    return engaged
+
+
 def engage_and_move(window: MainWindow) -> None:
     """Engage (the toolbar's Engage, E) and move the hand with the virtual controller's keys."""
-    window.engage_action.trigger()
+    if not window.engage_action.isChecked():  # checked, a press would be a release
+        window.engage_action.trigger()
     wait_until(lambda: window.controller.status().engaged, "the virtual controller engaged", timeout_s=30)
     for key, times in HAND_MOVES:
         for _ in range(times):
@@ -76,11 +103,23 @@ def engage_and_move(window: MainWindow) -> None:
     let_run(TRACKED_S)
 
 
-def shoot(out_dir: Path, size: tuple[int, int], work: Path, renderer: str = "auto") -> list[Path]:
-    window = open_main_window(size, renderer)
+def shoot_on(robot: str | None, path: Path, size: tuple[int, int], renderer: str) -> list[Path]:
+    window = open_main_window(size, renderer, robot)
     try:
         engage_and_move(window)
         settle_on(window)
-        return [grab(window, out_dir / f"main-window-{size[0]}x{size[1]}.png", size)]
+        # The picture is taken while the arm tracks, its newest frame drawn.
+        engaged, drawn = keep_engaged(window), window_ready(window)
+        wait_until(lambda: engaged() and drawn(), "the arm engaged and the twin drawn")
+        return [grab(window, path, size)]
     finally:
         window.close()
+
+
+def shoot(out_dir: Path, size: tuple[int, int], work: Path, renderer: str = "auto") -> list[Path]:
+    return shoot_on(None, out_dir / f"main-window-{size[0]}x{size[1]}.png", size, renderer)
+
+
+def shoot_baxter(out_dir: Path, size: tuple[int, int], work: Path, renderer: str = "auto") -> list[Path]:
+    """The same on the two-armed Baxter (the virtual controller's hand drives its default arm)."""
+    return shoot_on("baxter", out_dir / "main-window-baxter.png", size, renderer)

@@ -17,15 +17,17 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from telesim_gui.ui.event_loop import application
-from telesim_gui.ui.screenshots import main_scene, replay_scene, study_scene
+from telesim_gui.ui.screenshots import limits_scene, main_scene, replay_scene, study_scene
 from telesim_gui.ui.screenshots.scene_kit import SceneFailed
 
 EXIT_OK, EXIT_FAILURE = 0, 1
 FOLDERS = ("CONFIG", "CACHE", "DATA")
 
 Scene = Callable[[Path, tuple[int, int], Path, str], list[Path]]
-# name -> the scene: (out_dir, size, work folder, renderer) -> the PNGs written.
-SCENES: dict[str, Scene] = {"main": main_scene.shoot, "study": study_scene.shoot, "replay": replay_scene.shoot}
+# name -> the scene: (out_dir, size, work folder, renderer) -> the PNGs written. The default
+# run is every scene; the README's pictures are named in each scene's module.
+SCENES: dict[str, Scene] = {"main": main_scene.shoot, "study": study_scene.shoot, "replay": replay_scene.shoot,
+                            "baxter": main_scene.shoot_baxter, "limits": limits_scene.shoot}
 
 
 @contextmanager

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from PySide6.QtCore import QEventLoop, QSize, QTimer
+from PySide6.QtCore import QEventLoop, QSize, Qt, QTimer
 from PySide6.QtWidgets import QApplication, QWidget
 
 READY_TIMEOUT_S = 120.0  # a cold start on a busy 2-core PC (meshes, caches) takes tens of seconds
@@ -60,8 +60,9 @@ def wait_until(ready: Callable[[], bool], what: str, timeout_s: float = READY_TI
 
 def let_run(seconds: float) -> None:
     """Qt's loop runs for `seconds` (timers fire, panels poll): for what has no condition to wait on."""
-    end = time.monotonic() + seconds
-    wait_until(lambda: time.monotonic() >= end, "waiting", timeout_s=seconds + 60)
+    loop = QEventLoop()
+    QTimer.singleShot(max(0, round(seconds * 1000)), loop.quit)
+    loop.exec()
 
 
 def give_size(window: QWidget, size: tuple[int, int]) -> None:
@@ -74,7 +75,7 @@ def give_size(window: QWidget, size: tuple[int, int]) -> None:
     window.resize(wanted)
     smallest = window.minimumSizeHint()
     if smallest.width() > wanted.width() or smallest.height() > wanted.height():
-        raise SceneFailed(f"the window cannot be {size[0]}x{size[1]}: its docks need at least "
+        raise SceneFailed(f"the window cannot be {size[0]}x{size[1]}: it needs at least "
                           f"{smallest.width()}x{smallest.height()}")
     wait_until(lambda: window.size() == wanted, f"the window taking the size {size[0]}x{size[1]}", timeout_s=20)
 
@@ -106,10 +107,13 @@ def grab(window: QWidget, path: Path, size: tuple[int, int]) -> Path:
     """The window as Qt draws it, to a PNG of exactly `size` (a widget grab: the same picture
     under an X server and under the offscreen platform)."""
     QApplication.processEvents()
+    if (window.width(), window.height()) != size:
+        raise SceneFailed(f"the window is {window.width()}x{window.height()}, not the {size[0]}x{size[1]} asked for")
     picture = window.grab()
     if (picture.width(), picture.height()) != size:
         # A high-DPI screen doubles the pixels; the README's pictures are the window's own size.
-        picture = picture.scaled(QSize(*size))
+        picture = picture.scaled(QSize(*size), Qt.AspectRatioMode.IgnoreAspectRatio,
+                                 Qt.TransformationMode.SmoothTransformation)
     path.parent.mkdir(parents=True, exist_ok=True)
     if not picture.save(str(path), "PNG"):
         raise SceneFailed(f"{path}: the screenshot could not be written")

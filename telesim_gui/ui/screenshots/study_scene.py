@@ -16,7 +16,7 @@ from telesim_gui.core.study.protocol_loader import DEFAULT_PROTOCOL
 from telesim_gui.core.study.records import TASK_EVENTS, Participant
 from telesim_gui.core.study.session import Step
 from telesim_gui.ui.main_window import MainWindow
-from telesim_gui.ui.screenshots.main_scene import open_main_window, window_ready
+from telesim_gui.ui.screenshots.main_scene import keep_engaged, open_main_window, window_ready
 from telesim_gui.ui.screenshots.scene_kit import (
     PANELS_POLL_S,
     SceneFailed,
@@ -28,8 +28,8 @@ from telesim_gui.ui.screenshots.scene_kit import (
 PARTICIPANT = Participant("P02", 2, consent=True)
 # Mid-phase: the first cube placed and the second one picked up (in the gripper, over the table).
 WANTED = {"pick": 2, "place": 1}
-MAX_ENGAGES = 20  # past this many holds the PC is too busy for the demo: said, not retried for ever
-TOWER_TIMEOUT_S = 300.0  # the autopilot runs in real time; a busy 2-core PC slows the pipeline
+TOWER_TIMEOUT_S = 300.0
+RECORDING_REFUSED = "Recording not started"  # how the window says a recording was refused  # the autopilot runs in real time; a busy 2-core PC slows the pipeline
 
 
 def start_task_phase(window: MainWindow) -> None:
@@ -46,10 +46,27 @@ def start_task_phase(window: MainWindow) -> None:
         raise SceneFailed(f"participant {PARTICIPANT.number} does not start on the open profile")
     if session.phase != "task":
         panel.next()  # Skip phase: the training
+    said: list[str] = []
+    window.statusBar().messageChanged.connect(said.append)  # the recording's refusal is said there
     panel.start()
     if session.step != Step.RUNNING or session.phase != "task":
         raise SceneFailed(f"the task phase did not start (the session is {session.step}, {session.phase})")
     window.docks.docks["study"].raise_()
+    recording_started(window, said)
+
+
+def recording_started(window: MainWindow, said: list[str]) -> None:
+    """The phase records (Record each phase is on by default): a picture saying so must not show
+    a recording that failed to start. `said`: the status bar's messages since the phase started."""
+    control = window.recordings.control
+
+    def answered() -> bool:
+        refused = [line for line in said if line.startswith(RECORDING_REFUSED)]
+        if refused:
+            raise SceneFailed(f"the phase's recording did not start: {refused[0].splitlines()[0]}")
+        return bool(control.path) and not control.pending
+
+    wait_until(answered, "the phase's recording started", timeout_s=60)
 
 
 def autopilot_on(window: MainWindow) -> None:
@@ -60,22 +77,16 @@ def autopilot_on(window: MainWindow) -> None:
 
 def log_as_the_experimenter(window: MainWindow):
     """A check that does what the experimenter does meanwhile: presses the event's key for each
-    event the twin logged since its last call, and engages again (E) when a hold closed the
-    window's gate — on a busy PC the autopilot's hand can outrun a stalled pipeline, whose jump
-    guard then lets go, as it must. True once the phase has got as far as WANTED."""
+    event the twin logged since its last call, and engages again when a hold let the autopilot
+    go (keep_engaged). True once the phase has got as far as WANTED."""
     panel = window.study_link.panel
-    engaged_again = [0]
+    engaged = keep_engaged(window)
 
     def caught_up() -> bool:
         s = panel.session
         if s is None or s.step != Step.RUNNING:
             raise SceneFailed("the task phase stopped before the first tower was under way")
-        status = window.controller.status()
-        if not status.operator_enabled and not status.estopped:
-            if engaged_again[0] >= MAX_ENGAGES:
-                raise SceneFailed(f"the pipeline let the autopilot go {MAX_ENGAGES} times ({status.hold_reason})")
-            engaged_again[0] += 1
-            window.engage_action.trigger()
+        engaged()
         twin, ours = s.counts("auto"), s.counts("manual")
         for kind in TASK_EVENTS:
             for _ in range(twin[kind] - ours[kind]):
@@ -95,8 +106,8 @@ def shoot(out_dir: Path, size: tuple[int, int], work: Path, renderer: str = "aut
         let_run(PANELS_POLL_S)
         # The picture is taken while the arm tracks (not in a hold the experimenter is about to
         # clear), its newest frame drawn.
-        drawn = window_ready(window)
-        wait_until(lambda: experimenter() and window.state_label.text() == "ENGAGED" and drawn(),
+        engaged, drawn = keep_engaged(window), window_ready(window)
+        wait_until(lambda: experimenter() and engaged() and drawn(),
                    "the autopilot engaged and the twin drawn", timeout_s=TOWER_TIMEOUT_S)
         return [grab(window, out_dir / "study-mid-phase.png", size)]
     finally:
