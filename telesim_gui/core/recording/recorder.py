@@ -60,7 +60,23 @@ class ChannelCounts:
         return self.received - self.written - self.dropped
 
 
-class SessionRecorder:
+class RecorderFigures:
+    """What both recorders (this one and recorder_process.RecorderProcess) say of their counts;
+    each gives `counts()` and `path`."""
+
+    def totals(self) -> ChannelCounts:
+        per = self.counts().values()
+        return ChannelCounts(sum(c.received for c in per), sum(c.written for c in per), sum(c.dropped for c in per))
+
+    def summary(self) -> str:
+        """One line for people: received, written, dropped, and the busy channels."""
+        total = self.totals()
+        busy = ", ".join(f"{topic} {c.written}" for topic, c in self.counts().items() if c.received)
+        return (f"recorded {total.written} of {total.received} messages to {self.path} "
+                f"({total.dropped} dropped){': ' + busy if busy else ''}")
+
+
+class SessionRecorder(RecorderFigures):
     """One MCAP file. `record()` from any thread; `close()` once, from the owner.
 
     Raises OSError from the constructor if the file cannot be created.
@@ -122,21 +138,12 @@ class SessionRecorder:
             return {topic: ChannelCounts(self._received[topic], self._written[topic], self._dropped[topic])
                     for topic in CHANNELS}
 
-    def totals(self) -> ChannelCounts:
-        per = self.counts().values()
-        return ChannelCounts(sum(c.received for c in per), sum(c.written for c in per), sum(c.dropped for c in per))
 
     @property
     def queued(self) -> int:
         """Values waiting for the writer thread (a health figure: near the queue size, drops follow)."""
         return self._queue.qsize()
 
-    def summary(self) -> str:
-        """One line for people: received, written, dropped, and the busy channels."""
-        total = self.totals()
-        busy = ", ".join(f"{topic} {c.written}" for topic, c in self.counts().items() if c.received)
-        return (f"recorded {total.written} of {total.received} messages to {self.path} "
-                f"({total.dropped} dropped){': ' + busy if busy else ''}")
 
     def close(self, timeout: float = 30.0) -> None:
         """Write what is queued, then the MCAP summary, and close the file. Safe to call twice."""

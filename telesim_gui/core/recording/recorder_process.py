@@ -30,7 +30,12 @@ from typing import Any
 
 from telesim_gui.core.recording.channels import CHANNELS
 from telesim_gui.core.recording.durable import RecordingBusy
-from telesim_gui.core.recording.recorder import QUEUE_SIZE, ChannelCounts, SessionRecorder
+from telesim_gui.core.recording.recorder import (
+    QUEUE_SIZE,
+    ChannelCounts,
+    RecorderFigures,
+    SessionRecorder,
+)
 from telesim_gui.core.recording.writer_process import HEADER, Counts, Open, Opened, OpenFailed
 from telesim_gui.core.recording.writer_start import (
     WriterHandle,
@@ -44,7 +49,7 @@ MAX_PENDING = 64 << 20  # bytes the pipe has not taken yet: ~a minute of a full-
 OPEN_TIMEOUT_S = 60.0  # a cold start (spawn, imports) takes ~1 s here; a loaded machine more
 
 
-class RecorderProcess:
+class RecorderProcess(RecorderFigures):
     """One MCAP file written by a writer process. `record()` from any thread; `close()` once."""
 
     def __init__(self, path: Path | str, metadata: dict[str, str] | None = None, *,
@@ -165,20 +170,10 @@ class RecorderProcess:
                                          self._dropped[topic] + child.dropped.get(topic, 0))
                     for topic in CHANNELS}
 
-    def totals(self) -> ChannelCounts:
-        per = self.counts().values()
-        return ChannelCounts(sum(c.received for c in per), sum(c.written for c in per), sum(c.dropped for c in per))
-
     @property
     def queued(self) -> int:
         """Values not yet handed to the writer process (a health figure)."""
         return len(self._inbox)
-
-    def summary(self) -> str:
-        total = self.totals()
-        busy = ", ".join(f"{topic} {c.written}" for topic, c in self.counts().items() if c.received)
-        return (f"recorded {total.written} of {total.received} messages to {self.path} "
-                f"({total.dropped} dropped){': ' + busy if busy else ''}")
 
     # --- the end -----------------------------------------------------------------------------
     def close(self, timeout: float = 30.0) -> None:
