@@ -34,6 +34,9 @@ from telesim_gui.core.study.records import Answer, Participant, PhaseRun, StudyE
 from telesim_gui.core.study.session_recovery import Resumption, read_resumption
 
 LOGGABLE = ("pick", "place", "drop", "collapse", "tower", "reset", "note")
+# The twin's help starting and ending (core/task/assist/): logged by the twin only, never counted
+# with the task's events nor numbered into a tower; the exports time the assisted share from them.
+ASSIST_MARKS = ("assist_start", "assist_end")
 NUMBERED = ("pick", "place", "drop", "collapse", "tower")  # carry the tower they belong to
 SOURCES = ("manual", "auto")
 
@@ -246,11 +249,14 @@ class StudySession:
                 self._checkpoint()
 
     def log(self, kind: str, cube: str = "", note: str = "", source: str = "manual") -> StudyEvent:
-        """Record a pick, place, drop, collapse, tower, reset or note in the running phase."""
-        if kind not in LOGGABLE:
+        """Record a pick, place, drop, collapse, tower, reset or note in the running phase (or,
+        source auto, the twin's assist_start / assist_end: `cube` the goal, `note` why it ended)."""
+        if kind not in LOGGABLE + ASSIST_MARKS:
             raise ValueError(f"cannot log '{kind}' (use one of {', '.join(LOGGABLE)})")
         if source not in SOURCES:
             raise ValueError(f"source must be manual or auto (got {source!r})")
+        if kind in ASSIST_MARKS and source != "auto":
+            raise ValueError(f"'{kind}' is the twin's own mark (source auto), not the experimenter's")
         if self.step == Step.RUNNING and self._countdown is not None and self._countdown.expired:
             self.tick()  # a click after time is up belongs to no phase (and must not go to the next)
             raise SessionStateError(f"the phase's time was up: '{kind}' was not logged")
