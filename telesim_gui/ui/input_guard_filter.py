@@ -16,6 +16,10 @@ window, its floating docks included (its dialogs keep their own keys, but for Es
 - The virtual controller's keys (arrows, Page Up/Down, [ ] ; ' G) move the virtual controller
   whatever has the focus (a number box, a table, a button, a list), except in a text field,
   where they edit the text.
+- The assist key (A) is held, not pressed: its press and its release go to `assist_key(held)`
+  (the OS's auto-repeat of a held key is no new press), wherever the focus is but a text field;
+  when the window loses the keyboard (another window, another application) it is let go, since
+  its release would go elsewhere and the twin would go on helping.
 - In a number box, the window's letter keys (E engage, H home, the study's P L D X T …) work
   as everywhere else: no number has letters, so the box has no use for them.
 - A combo box that is not open takes no key (its arrows and letters would choose an item, and
@@ -41,11 +45,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from telesim_gui.ui.virtual_keys import MOVES
+from telesim_gui.ui.virtual_keys import ASSIST_KEY, MOVES
 
 VIRTUAL_KEYS = frozenset({*MOVES, Qt.Key.Key_G})
 COMMAND_MODIFIERS = (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.AltModifier
                      | Qt.KeyboardModifier.MetaModifier)
+# The window no longer gets the keyboard: a held assist key's release would go elsewhere.
+LOSING_KEYS = (QEvent.Type.WindowDeactivate, QEvent.Type.ApplicationDeactivate, QEvent.Type.Hide)
 FOCUS_KEYS = (Qt.Key.Key_Tab, Qt.Key.Key_Backtab)  # moving the focus on is not choosing anything
 KEY_HELP = ("E-stop: Esc anywhere; Space anywhere except while typing in a text field (it types a "
             "space there). The virtual controller's keys work whatever has the focus, except in a text field.")
@@ -68,12 +74,16 @@ def _letter(event) -> bool:
 
 
 class InputGuard(QObject):
-    def __init__(self, window: QWidget, trip_estop: Callable[[], None], virtual_key: Callable[[int], None]):
-        """`trip_estop()`: the window's E-stop; `virtual_key(key)`: one of VIRTUAL_KEYS pressed."""
+    def __init__(self, window: QWidget, trip_estop: Callable[[], None], virtual_key: Callable[[int], None],
+                 assist_key: Callable[[bool], None] | None = None):
+        """`trip_estop()`: the window's E-stop; `virtual_key(key)`: one of VIRTUAL_KEYS pressed;
+        `assist_key(held)`: the assist key went down (True) or up, or was let go for it (False)."""
         super().__init__(window)
         self.window = window
         self.trip_estop = trip_estop
         self.virtual_key = virtual_key
+        self.assist_key = assist_key
+        self.assist_held = False
         QApplication.instance().installEventFilter(self)
         window.destroyed.connect(self.remove)
 
@@ -98,6 +108,12 @@ class InputGuard(QObject):
 
     def eventFilter(self, obj, event) -> bool:
         kind = event.type()
+        if kind in LOSING_KEYS:
+            if obj is self.window or kind == QEvent.Type.ApplicationDeactivate:
+                self._assist(False)
+            return False
+        if kind == QEvent.Type.KeyRelease:
+            return self._assist_release(obj, event)
         if kind not in (QEvent.Type.KeyPress, QEvent.Type.ShortcutOverride, QEvent.Type.Wheel):
             return False
         where = self._where(obj)
@@ -151,10 +167,29 @@ class InputGuard(QObject):
             self.virtual_key(key)
             event.accept()
             return True
+        if key == ASSIST_KEY and self.assist_key is not None and not event.modifiers() & COMMAND_MODIFIERS:
+            if not event.isAutoRepeat():
+                self._assist(True)
+            event.accept()
+            return True
         if isinstance(target, QComboBox) and not target.isEditable() and key not in FOCUS_KEYS:
             event.accept()  # a closed combo box chooses nothing from the keyboard
             return True
         return False
+
+
+    def _assist_release(self, obj, event) -> bool:
+        if event.key() != ASSIST_KEY or event.isAutoRepeat() or not self.assist_held or self._where(obj) != "window":
+            return False
+        self._assist(False)
+        event.accept()
+        return True
+
+    def _assist(self, held: bool) -> None:
+        if self.assist_key is None or held == self.assist_held:
+            return
+        self.assist_held = held
+        self.assist_key(held)
 
 
 def _inside_popup(widget) -> bool:

@@ -32,6 +32,7 @@ from telesim_gui.core.twin.session import TwinSession
 from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui import render_fit, window_geometry
+from telesim_gui.ui.assist_view import WindowAssist
 from telesim_gui.ui.camera_dock import CameraDock
 from telesim_gui.ui.controls import WindowControls
 from telesim_gui.ui.docks import Docks
@@ -103,7 +104,8 @@ class MainWindow(QMainWindow):
         self.recordings.attach_cameras(self.camera_dock)
         self.pipeline_watch = PipelineWatch(self, self.banner)
         self.renderer_watch = RendererWatch(self)
-        self.input_guard = InputGuard(self, self.controls.trigger_estop, self.virtual_key)
+        self.assist = WindowAssist(self)  # the twin's help: overlay, status line, A key, the study's mode
+        self.input_guard = InputGuard(self, self.controls.trigger_estop, self.virtual_key, self.assist.key)
         self._restore_layout()
         self.open_profile(robot or self.settings.last_profile or DEFAULT_PROFILE)
         if settings_problem:
@@ -358,6 +360,7 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event) -> None:
         self._status_timer.stop()
+        self.assist.timer.stop()
         self.renderer_watch.timer.stop()
         self.study_link.panel.timer.stop()
         self.study_link.mode.shut_down()  # a running phase pauses; the next start offers to resume it

@@ -13,6 +13,9 @@ The picture fills the widget: it is scaled to cover it, never letterboxed. The o
 renderer for pictures at the widget's aspect (render_size_wanted, once a resize has settled), so
 once the new size is drawn nothing is cropped; until then the old picture's edges are.
 
+While the twin helps the operator, set_assist_overlay() writes what it does in a box at the top
+right ("ASSIST · right · descending"), small enough to leave the arm in view; "" clears it.
+
 A picture that no longer follows the robot must not look live: set_fault() greys it and writes
 why across it (the renderer stopped, the pipeline's process stopped) until clear_fault().
 """
@@ -23,7 +26,7 @@ import math
 import time
 from collections import deque
 
-from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
+from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QFont, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
@@ -34,6 +37,8 @@ ORBIT_DEG_PER_PX = 0.3  # a drag across a 640-pixel picture turns the view about
 ZOOM_PER_NOTCH = 0.85  # one wheel notch (120 eighths of a degree) moves 15 % closer
 FAULT_VEIL = QColor(40, 40, 40, 190)  # over a stale picture: still recognisable, clearly not live
 FAULT_TEXT = QColor(255, 214, 0)
+ASSIST_BOX = QColor(0, 77, 153, 200)  # the twin's help: a blue of its own, not a fault's yellow
+ASSIST_TEXT = QColor(255, 255, 255)
 RESIZE_SETTLE_MS = 200  # a window dragged larger asks for one new render size, not one per pixel
 
 
@@ -75,6 +80,7 @@ class TwinView(QWidget):
         self._paint_times: deque[float] = deque(maxlen=120)
         self.painted_frames = 0
         self.message = "starting the renderer…"
+        self.assist_overlay = ""  # what the twin does for the operator, "" when it does nothing
         self._timer = QTimer(self)
         self._timer.setInterval(POLL_MS)
         self._timer.timeout.connect(self._poll)
@@ -202,6 +208,11 @@ class TwinView(QWidget):
         self.update()
 
     # --- faults ------------------------------------------------------------------------------
+    def set_assist_overlay(self, text: str) -> None:
+        if text != self.assist_overlay:
+            self.assist_overlay = text
+            self.update()
+
     def set_fault(self, key: str, text: str) -> None:
         """Grey the picture and show `text` over it until clear_fault(key)."""
         if self._faults.get(key) != text:
@@ -256,9 +267,22 @@ class TwinView(QWidget):
         elif not self._faults:
             painter.setPen(QColor(220, 220, 220))
             painter.drawText(self.rect(), Qt.AlignmentFlag.AlignCenter | Qt.TextFlag.TextWordWrap, self.message)
+        if self.assist_overlay and not self._faults:
+            self._paint_assist(painter)
         if self._faults:
             self._paint_faults(painter)
         painter.end()
+
+    def _paint_assist(self, painter: QPainter) -> None:
+        font = QFont(painter.font())
+        font.setBold(True)
+        painter.setFont(font)
+        box = painter.fontMetrics().boundingRect(self.assist_overlay).adjusted(-8, -4, 8, 4)
+        # Top right: the arm stands in the middle, the first-run help opens at the top left.
+        box.moveTopRight(QPoint(self.width() - 10, 10))
+        painter.fillRect(box, ASSIST_BOX)
+        painter.setPen(ASSIST_TEXT)
+        painter.drawText(box, Qt.AlignmentFlag.AlignCenter, self.assist_overlay)
 
     def _paint_faults(self, painter: QPainter) -> None:
         painter.fillRect(self.rect(), FAULT_VEIL)

@@ -1,6 +1,8 @@
 """Keyboard for the virtual controller: arrows move in the table plane, Page Up/Down up and
 down, [ ] and ; ' turn the hand, G toggles the grip. One press = one small step; holding a key
-repeats it (the OS's auto-repeat), which is how the hand glides."""
+repeats it (the OS's auto-repeat), which is how the hand glides. A is held, not pressed: the assist
+input, down while the key is down (the input guard sends its press and release, and lets it go
+when the window loses the keyboard)."""
 
 from __future__ import annotations
 
@@ -23,6 +25,7 @@ MOVES = {
     Qt.Key.Key_Apostrophe: ((0, 0, 0), (-STEP_RAD, 0, 0)),
 }
 GRIP_KEY = Qt.Key.Key_G
+ASSIST_KEY = Qt.Key.Key_A  # free among the window's letters (E C H R V K G P L D X T N)
 # What each key does, for the keyboard help (ui/key_help.py): one entry per key of MOVES and G,
 # checked by the tests so a new key cannot go unlisted.
 ROLES = {
@@ -37,6 +40,7 @@ ROLES = {
     Qt.Key.Key_Semicolon: "roll the hand one way",
     Qt.Key.Key_Apostrophe: "roll the hand the other way",
     GRIP_KEY: "close / open the grip",
+    ASSIST_KEY: "hold: the twin helps (assisted grasp: takes the approach to the cube or tower in reach)",
 }
 # The status bar's hint at start: short enough to fit a 1366-pixel-wide window's status bar
 # beside its permanent labels; the full list is one key away.

@@ -25,11 +25,19 @@ fields equal the log time.
 /study/event  telesim.StudyEvent — every logged study event: the StudyEvent fields of
               core/study/records.py (t_s: seconds since its phase began; wall_time ISO 8601).
 /robot/state  telesim.RobotState — the joints the robot output reports (the simulated robot's
-              too), each cycle they change: t, joint_names, positions, output (its name).
-/gripper/state  telesim.GripperState — what the gripper reports, when it changes and at most
-              50 times a second: t, state, position (profile units), load_pct, gripper (its name).
+              too), each cycle they change and every 20th cycle when they do not (a still robot is
+              seen still, and a replay plots it): t, joint_names, positions, output (its name).
+/gripper/state  telesim.GripperState — what the gripper reports, when it changes (at most 50 times
+              a second) and every 20th cycle when it does not: t, state, position (profile units),
+              load_pct, gripper (its name).
 /task/cubes   foxglove.FrameTransforms — the task twin's cubes: one transform per cube,
               parent `world`, child `cube:NAME`, translation (m), rotation.
+/assist/state  telesim.AssistState — what the twin does for the operator (docs/assistance.md):
+              every cycle while a mode other than direct is set, and once when the recording starts
+              or the mode becomes direct (so the file says the mode): t, mode, active, goal (the cube
+              or `tower` it helps towards, or the one predicted), confidence, weight (the twin's share
+              of the target, 0 … 1), phase, note (why it last ended or did not start), received (the
+              operator sample's monotonic arrival time, s).
 /camera/<label>/compressed  foxglove.CompressedImage — a camera's JPEG pictures, a channel per
               camera registered when its first picture is written (camera_channel.py says the
               fields and the clock); not in CHANNELS, whose channels every recording has.
@@ -50,7 +58,7 @@ from telesim_gui.core.study.records import StudyEvent
 
 SAMPLE, TARGET, COMMAND, TIMING, LOG, STUDY_EVENT, CUBES = (
     "/pose/sample", "/pose/target", "/command", "/pipeline/timing", "/log", "/study/event", "/task/cubes")
-ROBOT_STATE, GRIPPER_STATE = "/robot/state", "/gripper/state"
+ROBOT_STATE, GRIPPER_STATE, ASSIST_STATE = "/robot/state", "/gripper/state", "/assist/state"
 TARGET_FRAME = "robot_base"
 LOG_INFO, LOG_WARNING = 2, 3
 
@@ -114,6 +122,21 @@ class GripperState:
 
 
 @dataclass(frozen=True)
+class AssistValue:
+    """The assistant's state in one cycle (core/task/assist/assisted_source.py's AssistState)."""
+
+    t: float
+    mode: str
+    active: bool
+    goal: str
+    confidence: float
+    weight: float
+    phase: str
+    note: str
+    received: float
+
+
+@dataclass(frozen=True)
 class CommandValue:
     """A released command as handed to the recorder: the joint names travel with it once."""
 
@@ -167,6 +190,10 @@ def _encode_robot(r: RobotState, _log_ns: int) -> dict[str, Any]:
 
 def _encode_gripper(g: GripperState, _log_ns: int) -> dict[str, Any]:
     return asdict(g)
+
+
+def _encode_assist(a: AssistValue, _log_ns: int) -> dict[str, Any]:
+    return asdict(a)
 
 
 def _encode_timing(timing: CycleTiming, _log_ns: int) -> dict[str, Any]:
@@ -250,4 +277,5 @@ CHANNELS: dict[str, Channel] = {c.topic: c for c in (
     Channel(ROBOT_STATE, schemas.ROBOT_STATE, _encode_robot,
             lambda m, t: RobotState(m["t"], tuple(m["joint_names"]), np.array(m["positions"], float), m["output"])),
     Channel(GRIPPER_STATE, schemas.GRIPPER_STATE, _encode_gripper, lambda m, t: GripperState(**m)),
+    Channel(ASSIST_STATE, schemas.ASSIST_STATE, _encode_assist, lambda m, t: AssistValue(**m)),
 )}

@@ -111,6 +111,18 @@ GRIPPER_STATE = _object("telesim.GripperState", {
     "gripper": {"type": "string"},
 }, "What the gripper reports: position and load")
 
+ASSIST_STATE = _object("telesim.AssistState", {
+    "t": {"type": "number", "description": "pipeline time, s"},
+    "mode": {"type": "string", "description": "direct, assisted_grasp or blend"},
+    "active": {"type": "boolean", "description": "the pose sent on is not the operator's own"},
+    "goal": {"type": "string", "description": "the cube (or tower) helped towards, or the one predicted"},
+    "confidence": {"type": "number", "description": "the goal predictor's, 0 … 1"},
+    "weight": {"type": "number", "description": "the twin's share of the target, 0 … 1"},
+    "phase": {"type": "string", "description": "planning, lining up, descending, …, blending, fading"},
+    "note": {"type": "string", "description": "why it last ended or did not start"},
+    "received": {"type": "number", "description": "the operator sample's monotonic arrival time, s"},
+}, "What the twin does for the operator in one cycle")
+
 PIPELINE_TIMING = _object("telesim.PipelineTiming", {
     "t": {"type": "number", "description": "pipeline time, s"},
     "cycle_s": {"type": "number", "description": "time inside step(), s"},

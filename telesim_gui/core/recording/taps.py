@@ -15,6 +15,7 @@ from telesim_gui.core.messages.command import JointCommand
 from telesim_gui.core.messages.sample import PoseSample
 from telesim_gui.core.messages.timing import StageTimes
 from telesim_gui.core.recording.channels import (
+    ASSIST_STATE,
     COMMAND,
     CUBES,
     GRIPPER_STATE,
@@ -26,6 +27,7 @@ from telesim_gui.core.recording.channels import (
     STUDY_EVENT,
     TARGET,
     TIMING,
+    AssistValue,
     CommandValue,
     CubePoses,
     CycleTiming,
@@ -83,31 +85,63 @@ class PipelineTap:
         record(TIMING, t, CycleTiming(t, times.total, times.input, times.ik, times.safety))
 
 
+KEEP_EVERY = 20  # cycles: a value that has not changed is recorded again this often (25 Hz at 500 Hz;
+# a multiple of the gripper's 10, so both come as often)
+
+
 class DeviceTap:
     """What the outputs report: the robot's joints each cycle they change, the gripper's
-    position and load when they change (at most every `gripper_every` cycles)."""
+    position and load when they change (looked at every `gripper_every` cycles), and both again
+    every `keep_every` cycles when they have not: a robot at rest must be seen at rest. (Only
+    changes were kept once, and a window recording of a still arm held one robot and one gripper
+    value for minutes: the replay's TCP-error plot had nothing to draw.)"""
 
-    def __init__(self, recorder: SessionRecorder, joint_names: Sequence[str], gripper_every: int = 10) -> None:
+    def __init__(self, recorder: SessionRecorder, joint_names: Sequence[str], gripper_every: int = 10,
+                 keep_every: int = KEEP_EVERY) -> None:
         self.recorder = recorder
         self.joint_names = tuple(joint_names)
         self.gripper_every = max(int(gripper_every), 1)
+        self.keep_every = max(int(keep_every), self.gripper_every)
         self._cycle = 0
         self._last_q = None
+        self._q_at = self._gripper_at = 0
         self._last_gripper: tuple | None = None
 
     def cycle(self, t: float, robot, gripper) -> None:
-        q = robot.reported_joints()
-        if q is not None and (self._last_q is None or not np.array_equal(q, self._last_q)):
-            self._last_q = q
-            self.recorder.record(ROBOT_STATE, t, RobotState(t, self.joint_names, np.array(q, float), robot.name))
+        k = self._cycle
         self._cycle += 1
-        if self._cycle % self.gripper_every:
+        q = robot.reported_joints()
+        if q is not None and (self._last_q is None or k - self._q_at >= self.keep_every
+                              or not np.array_equal(q, self._last_q)):
+            self._last_q, self._q_at = q, k
+            self.recorder.record(ROBOT_STATE, t, RobotState(t, self.joint_names, np.array(q, float), robot.name))
+        if k % self.gripper_every:
             return
         status = gripper.status()
         now = (status.state, status.position, status.load_pct)
-        if now != self._last_gripper:
-            self._last_gripper = now
+        if now != self._last_gripper or k - self._gripper_at >= self.keep_every:
+            self._last_gripper, self._gripper_at = now, k
             self.recorder.record(GRIPPER_STATE, t, GripperState(t, *now, gripper.name))
+
+
+class AssistTap:
+    """The twin's help, `/assist/state`: every cycle while a mode other than direct is set (the
+    weight and the confidence change with every operator sample), and in direct once, when the
+    recording starts or the mode becomes direct, so the file says the mode without 500 copies of
+    nothing a second."""
+
+    def __init__(self, recorder: SessionRecorder) -> None:
+        self.recorder = recorder
+        self._last = None
+
+    def cycle(self, t: float, state) -> None:
+        """`state`: an AssistState (core/task/assist/assisted_source.py), read once per cycle."""
+        if state.mode == "direct" and state is self._last:
+            return
+        self._last = state
+        self.recorder.record(ASSIST_STATE, t, AssistValue(t, state.mode, bool(state.active), state.goal,
+                                                          float(state.confidence), float(state.weight),
+                                                          state.phase, state.note, float(state.t)))
 
 
 def runner_sink(recorder: SessionRecorder, pipeline: PipelineView,

@@ -70,6 +70,7 @@ class TeleopClient:
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._outbox: queue.SimpleQueue | None = None
         self._task_events: list = []  # detected in the process, not yet taken by the window
+        self._assist_events: list = []  # the twin's assist starts and ends, not yet taken
         self._last_heard = 0.0
         self._dead = False
         self.stopping = False  # stop() was called: what fails from here on is the stop, not a fault
@@ -185,6 +186,7 @@ class TeleopClient:
             if len(snap.telemetry_t):
                 self.telemetry.extend(snap.telemetry_t, snap.telemetry)
             self._task_events.extend(snap.task_events)
+            self._assist_events.extend(snap.assist_events)
         elif kind == "reply":
             _, request_id, ok, value = message
             pending = self._pending.pop(request_id, None)
@@ -271,6 +273,19 @@ class TeleopClient:
         """The events the twin detected since the last call (the window logs them)."""
         events, self._task_events = self._task_events, []
         return events
+
+    def take_assist_events(self) -> list:
+        """The twin's assist_start / assist_end since the last call (the window logs them)."""
+        events, self._assist_events = self._assist_events, []
+        return events
+
+    @property
+    def assist_state(self):
+        """What the twin does for the operator, as last published (direct and idle until then,
+        and once the process is gone: nothing assists a pipeline that is not running)."""
+        if self.health in ("dead", "hung") or self.snapshot is None:
+            return PipelineStatus().assist
+        return self.snapshot.status.assist
 
     def recording_status(self) -> RecordingStatus:
         return self.snapshot.recording if self.snapshot else RecordingStatus()

@@ -38,6 +38,10 @@ class VirtualView:
     def set_engage(self, on: bool) -> None:
         self._do("set_engage", bool(on))
 
+    def set_assist(self, held: bool) -> None:
+        """The assist input: True while the window's assist key is held down."""
+        self._do("set_assist", bool(held))
+
     def pose(self):
         snap = self._client.snapshot
         return snap.virtual_pose if snap else None  # None until the process has said anything
@@ -49,6 +53,10 @@ class VirtualView:
     @property
     def engage(self) -> bool:
         return self._client.snapshot.virtual_engage if self._client.snapshot else False
+
+    @property
+    def assist(self) -> bool:
+        return self._client.snapshot.virtual_assist if self._client.snapshot else False
 
 
 class OutputView:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from telesim_gui.core.config.profile import RobotProfile
+from telesim_gui.core.study.protocol import Assistance
 
 
 @dataclass(frozen=True)
@@ -53,3 +54,18 @@ class SwapOutputs:
     robot_spec: str = ""
     gripper: object = None  # GripperOutput
     gripper_spec: str = ""
+
+
+@dataclass(frozen=True)
+class SetAssistance:
+    """How the twin helps from now on (docs/assistance.md, "In the window"): the mode and its
+    parameters, as a protocol's condition gives them. Refused while the clutch holds a hand: the
+    mode changes only while disengaged. The assistant is built on the caller's thread (it has a
+    twin world of its own), then swapped in between two cycles; `direct` unwraps the source."""
+
+    settings: Assistance = field(default_factory=Assistance)
+
+
+# Commands whose handling takes long enough (a twin world built) to go on the pipeline's process's
+# slow-request thread, never the thread an engage or an E-stop reset is answered on.
+SLOW_COMMANDS = (SetAssistance,)

@@ -24,11 +24,13 @@ from telesim_gui.core.motion.pipeline import PipelineSettings
 from telesim_gui.core.rig.build import build_pipeline, open_rig
 from telesim_gui.core.rig.plan import RigPlan
 from telesim_gui.core.task.task_twin import TaskTwin
+from telesim_gui.core.teleop.assist_link import AssistLink
 from telesim_gui.core.teleop.commands import (
     ApplyLimits,
     CalibrateOrigin,
     GoHome,
     ResetEStop,
+    SetAssistance,
     SetEngaged,
     SourceChanged,
     SwapOutputs,
@@ -78,6 +80,7 @@ class TeleopController:
         self.robot_spec, self.gripper_spec, self.source_spec = "twin", "sim", "virtual"
         self.recordings = RecordingLink(self)
         self.devices = DeviceLinks(self)
+        self.assist = AssistLink(self)  # the twin's help: core/teleop/assist_link.py
         self.estop = EStopLatch(estop_shared, estop_seen)
         self.estop.on_trip(self.pipeline.estop)
         self.estop.on_trip(self._close_gate)
@@ -90,7 +93,7 @@ class TeleopController:
         self._on_command = self._command_handlers()
         self.figures = StatusFigures()
         self._last_received: float | None = None
-        self._task_seen = 0
+        self._task_seen = self._assist_seen = 0
 
     @property
     def robot_output(self) -> RobotOutput:
@@ -114,6 +117,7 @@ class TeleopController:
         source, the outputs, the twin and the task closed."""
         self.runner.stop()
         self.stop_recording()
+        self.assist.close()
         self._parts.close()
 
     # --- from the window ---------------------------------------------------------------------
@@ -125,11 +129,14 @@ class TeleopController:
         """The same as TeleopClient.submit, answered at once."""
         return submit(self, request)
 
-    def post(self, command) -> None:
+    def post(self, command):
         if isinstance(command, ApplyLimits):
             self._post_limits(command.profile)
-            return
+            return None
+        if isinstance(command, SetAssistance):
+            return self.assist.set(command.settings)  # built here, swapped in on the loop; or ValueError
         self.runner.post(command)
+        return None
 
     def _close_gate(self) -> None:
         # A bool store: the pipeline reads it between cycles; the clutch it releases in step().
@@ -219,6 +226,16 @@ class TeleopController:
         self._task_seen, events = self.task.events_since(self._task_seen)
         return events
 
+    def take_assist_events(self) -> list:
+        """The twin's assist_start / assist_end since the last call (the window logs them)."""
+        self._assist_seen, events = self.assist.events_since(self._assist_seen)
+        return events
+
+    @property
+    def assist_state(self):
+        """What the twin does for the operator now (an AssistState; mode direct when it does not)."""
+        return self.assist.state
+
     # --- what the window reads (the same names on TeleopClient) ---------------------------------
     @property
     def source_is_virtual(self) -> bool:
@@ -257,9 +274,10 @@ class TeleopController:
             GoHome: lambda c: pl.go_home(),
             ResetEStop: lambda c: self._reset_on_loop(),
             ApplyLimits: lambda c: self._apply_limits_on_loop(c.profile),
-            SourceChanged: lambda c: pl.forget_source(),
+            SourceChanged: lambda c: (self.assist.source_changed(), pl.forget_source()),
             SwapOutputs: self.devices.apply_swap,
             CalibrateOrigin: lambda c: self._calibrate_origin(),
+            **self.assist.handlers(),
         }
 
     def _reset_on_loop(self) -> None:
@@ -311,6 +329,7 @@ class TeleopController:
     def _release(self, cmd: JointCommand) -> None:
         self.latest.set(cmd)
         self.task.follow(cmd)
+        self.assist.cycle()
         # Latency is the sample's, counted once: for the command that first answered it (later
         # commands reuse the same sample until the next arrives; their age is not latency).
         fresh = cmd.sample_received is not None and cmd.sample_received != self._last_received
@@ -322,6 +341,7 @@ class TeleopController:
         recording = self.recording
         if recording is not None:  # the E-stop's holds are recorded too
             recording.cycle(cmd, self.runner.source.latest(), self.pipeline, self.feed, self.task)
+            self.assist.record(recording, cmd.t)
         if self.estop.latched:
             # The gate: nothing reaches a robot while latched, in flight or not. The window's
             # trip is read from shared memory here, so the loop acts on it even before the

@@ -139,7 +139,8 @@ def _answer(controller, request):
 
 
 def _listen(controller, conn, send, stop: threading.Event) -> None:
-    from telesim_gui.core.teleop.requests import IN_ORDER_WITH_SLOW, SLOW
+    from telesim_gui.core.teleop.commands import SLOW_COMMANDS
+    from telesim_gui.core.teleop.requests import IN_ORDER_WITH_SLOW, SLOW, Post
 
     slow: queue.SimpleQueue = queue.SimpleQueue()
 
@@ -163,7 +164,9 @@ def _listen(controller, conn, send, stop: threading.Event) -> None:
         _, request_id, request = message
         if isinstance(request, IN_ORDER_WITH_SLOW):
             request = dataclasses.replace(request, t=_event_time(controller.runner, request))
-        if isinstance(request, SLOW + IN_ORDER_WITH_SLOW):
+        # A command that builds something (an assistant's twin world) goes slow too.
+        if isinstance(request, SLOW + IN_ORDER_WITH_SLOW) or (
+                isinstance(request, Post) and isinstance(request.command, SLOW_COMMANDS)):
             slow.put((request_id, request))
             continue
         ok, value = _answer(controller, request)
@@ -175,7 +178,7 @@ def _publish(controller, send, stop: threading.Event) -> None:
     from telesim_gui.core.teleop.snapshot import take
 
     parent = parent_process()
-    seen = task_seen = 0
+    seen = task_seen = assist_seen = 0
     period = 1.0 / SNAPSHOT_HZ
     cycle_done = controller.runner.cycle_done
     while not stop.is_set() and (parent is None or parent.is_alive()):
@@ -184,8 +187,8 @@ def _publish(controller, send, stop: threading.Event) -> None:
         # land inside a cycle and stretch it (the loop waits for the lock).
         cycle_done.clear()
         cycle_done.wait(CYCLE_WAIT_S)
-        snap = take(controller, seen, task_seen)
-        seen, task_seen = snap.telemetry_total, snap.task_events_total
+        snap = take(controller, seen, task_seen, assist_seen)
+        seen, task_seen, assist_seen = snap.telemetry_total, snap.task_events_total, snap.assist_events_total
         send(("snapshot", snap))
         stop.wait(period)
     time.sleep(0)

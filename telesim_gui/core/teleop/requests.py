@@ -109,7 +109,7 @@ class Virtual:
     args: tuple = ()
 
 
-VIRTUAL_ACTIONS = ("nudge", "move_to", "set_pose", "set_grip", "set_engage")
+VIRTUAL_ACTIONS = ("nudge", "move_to", "set_pose", "set_grip", "set_engage", "set_assist")
 
 # Requests that may take long (a device opening, a file closing): the process applies them on a
 # thread of their own, so a hung network share or driver cannot hold up an engage or a reset.

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from telesim_gui.core.task.assist.assisted_source import AssistState
+
 FIGURES_EVERY_S = 0.25  # how often the percentiles are recomputed
 
 
@@ -34,6 +36,7 @@ class PipelineStatus:
     cycles: int = 0
     scheduling: str = ""  # how the loop's thread is scheduled (real-time or why not)
     operator_enabled: bool = False  # the window's Engage gate, as the pipeline has it
+    assist: AssistState = field(default_factory=AssistState)  # what the twin does for the operator
 
 
 SAFETY, GRIPPER = "safety", "gripper"  # the parts of the live limits, each shown by a panel of its own
@@ -109,4 +112,4 @@ def pipeline_status(c) -> PipelineStatus:
         hold_reason=hold, holds=pl.counters.holds,
         rejected=dict(pl.counters.rejected), watchdog=watchdog, watchdog_trips=pl.counters.watchdog_trips,
         overruns=runner.overruns, error=runner.error, cycles=runner.cycles,
-        scheduling=runner.scheduling, operator_enabled=pl.operator_enabled)
+        scheduling=runner.scheduling, operator_enabled=pl.operator_enabled, assist=c.assist.state)

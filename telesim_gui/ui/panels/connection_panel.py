@@ -31,6 +31,7 @@ from telesim_gui.core.devices.registry import drivers
 from telesim_gui.core.teleop.protocol import Teleop
 from telesim_gui.core.teleop.requests import UseGripper, UseOutput, UseSource
 from telesim_gui.ui.confirm import confirm_if_live
+from telesim_gui.ui.panels.assist_box import AssistBox
 from telesim_gui.ui.panels.device_row import DeviceRow
 from telesim_gui.ui.panels.param_form import ParamForm
 from telesim_gui.ui.panels.status_text import describe_status
@@ -99,7 +100,8 @@ class ConnectionPanel(QWidget):
         self.controller = controller
         self.waiting: set[str] = set()  # "source", "output", "gripper": a request not yet answered
         self.message = refusal_label("connection-message")
-        stack_top_down(self, self._source_group(), self._output_group(), self.message)
+        self.assist_box = AssistBox(controller)  # how the twin helps (ui/panels/assist_box.py)
+        stack_top_down(self, self._source_group(), self._output_group(), self.assist_box, self.message)
         self.timer = start_polling(self, POLL_MS, self.poll)
 
     def stop(self) -> None:
@@ -253,3 +255,4 @@ class ConnectionPanel(QWidget):
         self.use_gripper_button.setText("Connecting…" if "gripper" in self.waiting else "Use this gripper")
         self.robot_row.poll()
         self.gripper_row.poll()
+        self.assist_box.poll()

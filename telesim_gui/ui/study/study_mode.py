@@ -18,7 +18,7 @@ from PySide6.QtCore import QObject, Signal
 from telesim_gui.core import paths
 from telesim_gui.core.study.journal import FILENAME, SessionRecord, StudyDiskFault, StudyJournal
 from telesim_gui.core.study.journal_faults import READ_ONLY
-from telesim_gui.core.study.protocol import Protocol
+from telesim_gui.core.study.protocol import Assistance, Protocol
 from telesim_gui.core.study.protocol_loader import DEFAULT_PROTOCOL, load_protocol
 from telesim_gui.core.study.records import Participant
 from telesim_gui.core.study.session import SessionStateError, Step, StudySession
@@ -35,6 +35,9 @@ class StudyMode(QObject):
     session_changed = Signal(object)  # the StudySession now shown (a new, resumed or ended one)
     condition_due = Signal(object)  # a Condition became the current one: the window sets it up
     disk_fault = Signal(object, str)  # a StudyDiskFault and what it stopped: the first of each spell
+    # The Assistance the pipeline should run now: the condition's while one of its phases runs or
+    # is paused (the arm is held then anyway), direct otherwise. Emitted when it changes.
+    assistance_due = Signal(object)
 
     def __init__(self, protocol_ref: str = DEFAULT_PROTOCOL, folder: Path | None = None, *,
                  clock: Callable[[], float] = time.monotonic, parent: QObject | None = None):
@@ -49,6 +52,7 @@ class StudyMode(QObject):
         self._bridge: GuiBridge | None = None
         self._applied: tuple[str, int] | None = None
         self._fault_said: tuple[StudyJournal | None, int] | None = None
+        self.assistance = Assistance()  # what assistance_due last said
 
     # --- which study ----------------------------------------------------------------------------
     @property
@@ -137,9 +141,24 @@ class StudyMode(QObject):
         self.session_changed.emit(session)
         self._session_moved(session)
 
+    @property
+    def phase_assists(self) -> bool:
+        """A phase runs or is paused: the protocol decides the assistance, not the window's box."""
+        return self.session is not None and self.session.phase_running
+
+    def _follow_assistance(self) -> None:
+        s = self.session
+        due = s.condition.assistance if s is not None and s.phase_running and s.condition else Assistance()
+        if due != self.assistance:
+            self.assistance = due
+            self.assistance_due.emit(due)
+
     def _session_moved(self, session) -> None:
         """A condition is set up once, when the session reaches it (not on every change)."""
-        if session is not self.session or session.condition is None:
+        if session is not self.session:
+            return
+        self._follow_assistance()
+        if session.condition is None:
             return
         key = (session.session_id, session.condition_index)
         if key != self._applied:
@@ -148,21 +167,25 @@ class StudyMode(QObject):
 
     # --- the twin's detections --------------------------------------------------------------------
     def take_auto_events(self, controller) -> int:
-        """Log what the twin detected since the last call, if a phase runs on a simulated robot.
-        Called on every poll whatever the study is doing, so detections made between phases are
-        dropped, never logged into the next one. Returns how many were logged."""
-        events = controller.take_task_events()
+        """Log what the twin detected since the last call, if a phase runs on a simulated robot,
+        and the twin's assist_start / assist_end in any phase (its help, robot or not; cube is the
+        goal, note why it ended). Called on every poll whatever the study is doing, so events
+        made between phases are dropped, never logged into the next one. Returns how many were logged."""
+        marks = [(e.kind, e.cube, "") for e in controller.take_task_events()]
+        if not controller.robot_output.simulated:
+            marks = []  # the twin does not mirror a real arm's cubes: its detections count for nothing
+        marks += [(e.kind, e.goal, e.note) for e in controller.take_assist_events()]
         s = self.session
-        if not events or s is None or s.step != Step.RUNNING or not controller.robot_output.simulated:
+        if not marks or s is None or s.step != Step.RUNNING:
             return 0
         logged = 0
-        for event in events:
+        for kind, cube, note in marks:
             try:
-                s.log(event.kind, cube=event.cube, source="auto")
+                s.log(kind, cube=cube, note=note, source="auto")
             except SessionStateError:
                 break  # the phase's time was up: the rest belongs to no phase
             except StudyDiskFault as fault:
-                self.report_fault(fault, f"the twin's {event.kind} was not logged")
+                self.report_fault(fault, f"the twin's {kind} was not logged")
                 break
             logged += 1
         return logged

@@ -30,6 +30,9 @@ class DetectingTwin:
         taken, self.pending = self.pending, []
         return taken
 
+    def take_assist_events(self) -> list:
+        return []
+
 
 def test_detections_are_logged_as_auto_only_while_a_phase_runs(mode):
     twin = DetectingTwin()

@@ -7,6 +7,10 @@ the serial on every poll and looked up again when the device disconnects or the 
 another device. Polling runs in its own thread at the headset's display rate
 (Prop_DisplayFrequency_Float, 90 Hz without one), the rate SteamVR updates poses at.
 
+The assist input (PoseSample.assist: the twin helps while it is held, docs/assistance.md) is the
+A button (the Valve Index's), held, not toggled; a controller engaged with `engage=a` has none. A
+tracker has no buttons, so no assist input either (the T42's glove gesture is not read).
+
 Samples are in the "steamvr" frame (standing universe, y up, metres); the profile maps it to the
 robot. A pose SteamVR does not vouch for (not valid, not Running_OK, device gone) becomes a
 valid=False sample at the last good pose, so the pipeline holds instead of steering from it.
@@ -31,6 +35,7 @@ RESOLVE_EVERY_S = 0.5  # how often a missing device is looked for again
 ENGAGE_BUTTONS = {"grip": "k_EButton_Grip", "trigger": "k_EButton_SteamVR_Trigger",
                   "menu": "k_EButton_ApplicationMenu", "a": "k_EButton_A",
                   "trackpad": "k_EButton_SteamVR_Touchpad"}
+ASSIST_BUTTON = "a"  # held for the twin's help; the thumb reaches it with grip and trigger held
 _TRIGGER_AXIS_FALLBACK = 1  # Vive wand and Index controller both report the trigger on axis 1
 
 
@@ -133,7 +138,7 @@ class OpenVRSource(PoseSource):
             self._drop("non_finite")
             return
         position, orientation = converted
-        grip, pressed = self._controller_inputs(vr, system, index)
+        grip, pressed, assist = self._controller_inputs(vr, system, index)
         if self.engage_mode == "hold":
             engaged = pressed
         else:
@@ -143,7 +148,7 @@ class OpenVRSource(PoseSource):
         device.was_pressed = pressed
         device.last_pose = (position, orientation)
         self._publish(PoseSample(t=now, position=position, orientation=orientation, grip=grip,
-                                 engage=engaged, valid=True, frame="steamvr", received=now))
+                                 engage=engaged, valid=True, frame="steamvr", received=now, assist=assist))
 
     def _publish_lost(self, now: float) -> None:
         # Like a released clutch: after tracking returns the operator engages again, with a fresh
@@ -183,14 +188,17 @@ class OpenVRSource(PoseSource):
                          "is connected to SteamVR")
         return None
 
-    def _controller_inputs(self, vr, system, index: int) -> tuple[float, bool]:
+    def _controller_inputs(self, vr, system, index: int) -> tuple[float, bool, bool]:
+        """(grip, the engage button down, the assist button down)."""
         ok, state = system.getControllerState(index)
-        if not ok:  # a tracker has no buttons: no grip, never engaged by itself
-            return 0.0, False
+        if not ok:  # a tracker has no buttons: no grip, never engaged by itself, no assist
+            return 0.0, False, False
         raw = float(state.rAxis[self._device.trigger_axis].x)
         grip = min(max(raw, 0.0), 1.0) if math.isfinite(raw) else 0.0
+        pressed = int(state.ulButtonPressed)
         button = getattr(vr, ENGAGE_BUTTONS[self.engage])
-        return grip, bool(int(state.ulButtonPressed) & (1 << button))
+        assist = self.engage != ASSIST_BUTTON and bool(pressed & (1 << getattr(vr, ENGAGE_BUTTONS[ASSIST_BUTTON])))
+        return grip, bool(pressed & (1 << button)), assist
 
     def _display_rate(self) -> float:
         vr, system = self._vr, self._system
