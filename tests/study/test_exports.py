@@ -21,7 +21,8 @@ from telesim_gui.core.study.records import Answer, PhaseRun, StudyEvent
 SPEC_EVENTS = ("event_id,session_id,participant_id,condition,robot,controller,phase,event,t_s,wall_time,"
                "source,cube,tower_index,note,supersedes")
 SPEC_SESSIONS = ("session_id,participant_id,condition,robot,controller,phase,duration_s,picks,places,drops,"
-                 "collapses,towers,placing_rate,dropping_rate,collapse_rate,still_in_place_rate,tower_times_s,seq")
+                 "collapses,towers,placing_rate,dropping_rate,collapse_rate,still_in_place_rate,tower_times_s,seq,"
+                 "assisted_s,assisted_share,assistance")
 SPEC_QUESTIONNAIRE = "participant_id,condition,item,value"
 WALL = "2024-05-06T10:00:00.000+02:00"
 
@@ -136,7 +137,7 @@ def test_a_corrupt_events_csv_gives_one_line_naming_file_line_and_column(tmp_pat
 def test_many_bad_rows_make_one_line_that_counts_the_rest(tmp_path):
     export_study(tmp_path, EVENTS, RUNS, ANSWERS)
     path = tmp_path / "sessions.csv"
-    path.write_text(path.read_text(encoding="utf-8").replace(",4\n", ",9\n"), encoding="utf-8")
+    path.write_text(path.read_text(encoding="utf-8").replace(",4,0.0,0.0,\n", ",9,0.0,0.0,\n"), encoding="utf-8")
     with pytest.raises(StudyFileError) as info:
         read_study([path])
     assert info.value.problems == [f"{path} line 2, column seq: 9 is outside 1–7 (and 1 more bad row(s) in this file)"]

@@ -7,8 +7,9 @@ import subprocess
 import sys
 
 from telesim_gui.cli import main
+from telesim_gui.core.study.exports import SESSION_EXPORT_COLUMNS
 from telesim_gui.core.study.journal import StudyJournal
-from telesim_gui.core.study.records import EVENT_COLUMNS, QUESTIONNAIRE_COLUMNS, SESSION_COLUMNS
+from telesim_gui.core.study.records import EVENT_COLUMNS, QUESTIONNAIRE_COLUMNS
 
 
 def _rows(path):
@@ -33,8 +34,8 @@ def test_a_short_session_writes_the_study_files_and_matches_its_script(tmp_path,
     assert kinds.count("pick") >= 2 and kinds.count("place") >= 1
     assert all(r["source"] == "auto" for r in body if r["event"] in ("pick", "place", "tower"))
     sessions = _rows(out / "sessions.csv")
-    assert tuple(sessions[0]) == SESSION_COLUMNS
-    row = dict(zip(SESSION_COLUMNS, sessions[1], strict=True))
+    assert tuple(sessions[0]) == SESSION_EXPORT_COLUMNS
+    row = dict(zip(SESSION_EXPORT_COLUMNS, sessions[1], strict=True))
     assert row["phase"] == "task" and float(row["duration_s"]) == 30.0
     assert int(row["picks"]) == kinds.count("pick")
     assert tuple(_rows(out / "questionnaire.csv")[0]) == QUESTIONNAIRE_COLUMNS

@@ -37,11 +37,14 @@ from telesim_gui.core.study.records import (
 
 EVENTS_CSV, SESSIONS_CSV, QUESTIONNAIRE_CSV = "events.csv", "sessions.csv", "questionnaire.csv"
 CORRECTIONS_CSV = "corrections.csv"  # an audit for people, not read back: not one of STUDY_FILES
-STUDY_FILES: dict[str, tuple[str, ...]] = {EVENTS_CSV: EVENT_COLUMNS, SESSIONS_CSV: SESSION_COLUMNS,
+# The twin's help per phase (issue 17), after every column other tools already read.
+ASSIST_COLUMNS = ("assisted_s", "assisted_share", "assistance")
+SESSION_EXPORT_COLUMNS = (*SESSION_COLUMNS, *ASSIST_COLUMNS)
+STUDY_FILES: dict[str, tuple[str, ...]] = {EVENTS_CSV: EVENT_COLUMNS, SESSIONS_CSV: SESSION_EXPORT_COLUMNS,
                                            QUESTIONNAIRE_CSV: QUESTIONNAIRE_COLUMNS}
 # Columns added after a file's first release: files written before them are read as if each
 # were empty (so an older export still analyzes).
-ADDED_COLUMNS: dict[str, tuple[str, ...]] = {EVENTS_CSV: ("supersedes",)}
+ADDED_COLUMNS: dict[str, tuple[str, ...]] = {EVENTS_CSV: ("supersedes",), SESSIONS_CSV: ASSIST_COLUMNS}
 
 
 class StudyFileError(ValueError):
@@ -114,7 +117,8 @@ def session_row(m: PhaseMetrics) -> list[str]:
             fmt_number(m.duration_s), str(m.picks), str(m.places), str(m.drops), str(m.collapses),
             str(m.towers), fmt_number(m.placing_rate), fmt_number(m.dropping_rate),
             fmt_number(m.collapse_rate), fmt_number(m.still_in_place_rate),
-            ";".join(fmt_number(t) for t in m.tower_times_s), fmt_number(m.seq)]
+            ";".join(fmt_number(t) for t in m.tower_times_s), fmt_number(m.seq),
+            fmt_number(m.assisted_s), fmt_number(m.assisted_share), m.assistance]
 
 
 def write_events(path: Path, events: Iterable[StudyEvent]) -> Path:
@@ -138,8 +142,10 @@ def correction_rows(events: Sequence[StudyEvent]) -> list[list[str]]:
 
 
 def write_sessions(path: Path, runs: Iterable[PhaseRun], events: Iterable[StudyEvent],
-                   source: SourceChoice = "manual") -> Path:
-    return write_csv(path, SESSION_COLUMNS, (session_row(m) for m in phase_metrics(events, runs, source)))
+                   source: SourceChoice = "manual", modes: dict[tuple[str, str], str] | None = None) -> Path:
+    """`modes`: (session_id, condition) → the condition's assistance mode (the protocol's)."""
+    return write_csv(path, SESSION_EXPORT_COLUMNS,
+                     (session_row(m) for m in phase_metrics(events, runs, source, modes)))
 
 
 def write_questionnaire(path: Path, answers: Iterable[Answer]) -> Path:
@@ -147,12 +153,13 @@ def write_questionnaire(path: Path, answers: Iterable[Answer]) -> Path:
 
 
 def export_study(out_dir: Path, events: Sequence[StudyEvent], runs: Sequence[PhaseRun],
-                 answers: Sequence[Answer], source: SourceChoice = "manual") -> list[Path]:
+                 answers: Sequence[Answer], source: SourceChoice = "manual",
+                 modes: dict[tuple[str, str], str] | None = None) -> list[Path]:
     """The three study files in `out_dir`, and corrections.csv once there are corrections (they
-    are never deleted, so it never goes stale); returns their paths."""
+    are never deleted, so it never goes stale); returns their paths. `modes`: as write_sessions."""
     out_dir = Path(out_dir)
     written = [write_events(out_dir / EVENTS_CSV, events),
-               write_sessions(out_dir / SESSIONS_CSV, runs, events, source),
+               write_sessions(out_dir / SESSIONS_CSV, runs, events, source, modes),
                write_questionnaire(out_dir / QUESTIONNAIRE_CSV, answers)]
     corrections = correction_rows(events)
     if corrections:
@@ -199,7 +206,7 @@ def _int(row: dict[str, str], col: str, empty_ok: bool = False, lo: int | None =
 
 
 def _float(row: dict[str, str], col: str, empty_ok: bool = False) -> float | None:
-    text = row[col].strip()
+    text = row.get(col, "").strip()  # .get: a column added later (ADDED_COLUMNS) may be absent
     if not text and empty_ok:
         return None
     try:
@@ -235,7 +242,8 @@ def _parse_session(r: dict[str, str]) -> PhaseMetrics:
     return PhaseMetrics(r["session_id"], r["participant_id"], r["condition"], r["robot"], r["controller"],
                         _choice(r, "phase", PHASES), **counts, tower_times_s=_tower_times(r),
                         duration_s=_float(r, "duration_s", empty_ok=True),
-                        seq=_int(r, "seq", empty_ok=True, lo=1, hi=7), source="sessions.csv")
+                        seq=_int(r, "seq", empty_ok=True, lo=1, hi=7), source="sessions.csv",
+                        assistance=r.get("assistance", "").strip(), assisted_s=_float(r, "assisted_s", empty_ok=True))
 
 
 def _parse_answer(r: dict[str, str]) -> Answer:

@@ -7,6 +7,11 @@ Which events count follows docs/study-metrics.md: with `source="manual"` a phase
 experimenter's events where the experimenter logged any task event, the twin's detections
 otherwise; `"auto"` uses only detections and `"any"` both (a mixed count, for checking).
 An experimenter's correction counts in the stream of the event it corrects (corrections.py).
+
+The twin's help is timed from its own marks (assist_start / assist_end, source auto, whatever
+source the task events are counted from): `assisted_s` is the time between each start and the
+end after it, a start with no end running to the phase's end; `assistance` is the condition's
+mode, from the protocol it was run with (`modes`).
 """
 
 from __future__ import annotations
@@ -16,6 +21,8 @@ from dataclasses import dataclass
 from typing import Literal
 
 from telesim_gui.core.study.records import TASK_EVENTS, PhaseRun, StudyEvent, effective_events
+
+ASSIST_START, ASSIST_END = "assist_start", "assist_end"
 
 SourceChoice = Literal["manual", "auto", "any"]
 SOURCE_CHOICES: tuple[str, ...] = ("manual", "auto", "any")
@@ -28,6 +35,7 @@ METRIC_FORMULAS: dict[str, str] = {
     "still_in_place_rate": "max(places − collapses, 0) / picks",
     "towers": "number of tower events",
     "tower_k_s": "time of the k-th tower − time of the (k−1)-th tower (phase start for k = 1)",
+    "assisted_share": "assisted_s / duration_s",
 }
 _LABELS = {"tower_k_s": "time of tower k"}
 FORMULAS_TEXT = ("; ".join(f"{_LABELS.get(name, name.replace('_', ' '))} = {formula}"
@@ -79,6 +87,8 @@ class PhaseMetrics:
     duration_s: float | None = None
     seq: int | None = None
     source: str = "none"
+    assistance: str = ""  # the condition's mode (direct, assisted_grasp, blend); "" if not known
+    assisted_s: float | None = None  # the phase's time with the twin's help active; None if not known
 
     @property
     def key(self) -> PhaseKey:
@@ -99,6 +109,13 @@ class PhaseMetrics:
     @property
     def still_in_place_rate(self) -> float | None:
         return ratio(max(self.places - self.collapses, 0), self.picks)
+
+    @property
+    def assisted_share(self) -> float | None:
+        """The share of the phase's time with the twin's help active (None without a duration)."""
+        if self.assisted_s is None or not self.duration_s:
+            return None
+        return min(self.assisted_s / self.duration_s, 1.0)
 
     def rate(self, name: str) -> float | None:
         if name not in RATES:
@@ -143,7 +160,27 @@ def select_events(events: Iterable[StudyEvent], source: SourceChoice = "manual")
     return kept
 
 
-def _count(key: PhaseKey, events: list[StudyEvent], run: PhaseRun | None, source: SourceChoice) -> PhaseMetrics:
+def assisted_seconds(events: Iterable[StudyEvent], phase_end_s: float | None) -> float:
+    """The time between each assist_start and the assist_end after it, in one phase's events; a
+    start never ended runs to `phase_end_s` (the phase's duration; or its last event if None).
+    A second start before an end (not logged by the twin, but possible in a hand-edited file)
+    does not restart the clock; an end with no start counts nothing."""
+    ordered = sorted(events, key=lambda e: (e.t_s, e.event_id))
+    total, since = 0.0, None
+    for e in ordered:
+        if e.event == ASSIST_START and since is None:
+            since = e.t_s
+        elif e.event == ASSIST_END and since is not None:
+            total += max(e.t_s - since, 0.0)
+            since = None
+    if since is not None:
+        end = phase_end_s if phase_end_s is not None else max(e.t_s for e in ordered)
+        total += max(end - since, 0.0)
+    return total
+
+
+def _count(key: PhaseKey, events: list[StudyEvent], run: PhaseRun | None, source: SourceChoice,
+           mode: str = "") -> PhaseMetrics:
     used = counted_source(events, source)
     task = [e for e in events if e.event in TASK_EVENTS and e.source in used.split("+")]
     n = {kind: sum(1 for e in task if e.event == kind) for kind in TASK_EVENTS}
@@ -156,17 +193,20 @@ def _count(key: PhaseKey, events: list[StudyEvent], run: PhaseRun | None, source
         *key[:3], robot=first.robot if first else "", controller=first.controller if first else "",
         phase=key[3], picks=n["pick"], places=n["place"], drops=n["drop"], collapses=n["collapse"],
         towers=n["tower"], tower_times_s=tower_intervals(e.t_s for e in task if e.event == "tower"),
-        duration_s=duration, seq=run.seq if run else None, source=used)
+        duration_s=duration, seq=run.seq if run else None, source=used, assistance=mode,
+        assisted_s=assisted_seconds(events, duration))
 
 
 def phase_metrics(events: Iterable[StudyEvent], runs: Iterable[PhaseRun] = (),
-                  source: SourceChoice = "manual") -> list[PhaseMetrics]:
+                  source: SourceChoice = "manual", modes: dict[tuple[str, str], str] | None = None) -> list[PhaseMetrics]:
     """One PhaseMetrics per participant × condition × phase: every run, in order, then every
-    phase that has events but no run (a crash before the run was recorded still counts)."""
+    phase that has events but no run (a crash before the run was recorded still counts).
+    `modes`: (session_id, condition) → the condition's assistance mode, where known."""
     groups = _by_phase(_effective(events))
     runs_by_key = {phase_key(r): r for r in runs}
     keys = list(runs_by_key) + [k for k in groups if k not in runs_by_key]
-    return [_count(k, groups.get(k, []), runs_by_key.get(k), source) for k in keys]
+    modes = modes or {}
+    return [_count(k, groups.get(k, []), runs_by_key.get(k), source, modes.get((k[0], k[2]), "")) for k in keys]
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,9 @@ the twin detects.
 
 Its hand is ideal: straight, smooth, on time. Given an `operator` (operator_model.py) it is
 played by a model of a person instead — delay, tremor, overshoot, bias, pauses, grip timing —
-while it plans and judges arrival as before, on what that person would see.
+while it plans and judges arrival as before, on what that person would see. With the twin's
+help (`use_assistance`, autopilot_assist.py) it holds the assist input above each goal and
+waits while the twin grasps or places, and takes its hand back from where the twin left it.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from telesim_gui.core.task.autopilot_assist import ASSIST_WAIT_S, AssistWatch, HandOffset
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.task.operator_model import HumanOperator, OperatorModel, Reach
 from telesim_gui.core.twin.transforms import angle_between, quat_slerp, quat_to_matrix
@@ -36,6 +39,7 @@ RELEASE_GAP_M = 0.004  # how far above its resting place the cube is let go
 GRIP_CLOSE_S = 0.6
 GRIP_OPEN_S = 0.4
 BIND_GRACE_S = 0.2  # the pipeline binds on the sample after the first; allow it this long
+HOLD_WITHIN = 0.8  # of the assist's reach: near enough to hold the assist input (assisted_grasp)
 
 
 @dataclass(frozen=True)
@@ -47,12 +51,15 @@ class Intent:
 
 @dataclass
 class _Step:
-    kind: str  # move | grip | wait | mark | reset
+    kind: str  # move | grip | wait | mark | reset | assist
     pose: tuple[np.ndarray, np.ndarray] | None = None
-    grip: float = 0.0
+    grip: float = 0.0  # grip: the grip to end at; assist: the grip the twin leaves
     seconds: float = 0.0
     mark: str = ""
     cube: str = ""
+    fallback: tuple[_Step, ...] = ()  # assist: what to do oneself if the twin does not
+    near: str = ""  # move: ends early once the assist can start for this cube (_in_reach)
+    rest: np.ndarray | None = None  # … held: once it is that near where it will rest on the tower
 
 
 def _min_jerk(s: float) -> float:
@@ -65,6 +72,7 @@ class AutopilotState:
     hand: tuple[np.ndarray, np.ndarray]
     grip: float = 0.0
     engage: bool = False
+    assist: bool = False  # the assist input held (assisted_grasp)
 
 
 class TowerAutopilot:
@@ -101,6 +109,33 @@ class TowerAutopilot:
         self.human: HumanOperator | None = None
         self.use_operator(operator)
         self._now = 0.0  # the real clock, which intents are stamped with (an operator's runs slower)
+        self.assistance = "direct"  # the twin's help: direct, assisted_grasp or blend
+        self.assist_reach_m = 0.0  # how near a cube the assist starts (assisted_grasp's reach_m)
+        self.offset = HandOffset()  # where the hand goes for the pose meant, after a hand-back
+        self.assisted = 0  # grasps and places the twin finished for the operator
+        self.unassisted = 0  # ones it refused or left unfinished: the operator did them
+        self._watch = AssistWatch()
+        self._t_ideal = 0.0  # the script's clock at its last update
+
+    def use_assistance(self, mode: str, reach_m: float = 0.0) -> None:
+        """The twin helps in `mode` from now on (before the first update): with assisted_grasp
+        the operator holds the assist input near each goal (`reach_m`: the assist's reach);
+        direct and blend need none."""
+        self.assistance, self.assist_reach_m = mode, reach_m
+
+    def assist_event(self, kind: str, note: str, rebind_position, rebind_orientation) -> None:
+        """The assistant's start or end (`note`: why it ended), with its re-bind offset after
+        it. An end re-binds the hand: the operator's hand goes on from where it is, meaning
+        from now on the pose the re-bind maps it to (autopilot_assist.py)."""
+        if kind == "assist_start":
+            self._watch.started = True
+            return
+        self._watch.ended = note
+        out = self.offset.apply(self.state.hand)
+        self.offset.invert(rebind_position, rebind_orientation)
+        self.state.hand = self.offset.meant(out)
+        if self._step is not None and self._step.kind == "move":
+            self._begin(self._step, self._t_ideal)  # the move goes on from the pose now meant
 
     def use_operator(self, operator: OperatorModel | None) -> None:
         """Have the hand played by `operator` from now on (None: the ideal hand). Before the
@@ -142,6 +177,9 @@ class TowerAutopilot:
             self._skipped = True
             return
         way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
+        if self.assistance == "assisted_grasp":
+            self._steps += self._assisted_steps(way, name, place)
+            return
         self._steps += [
             _Step("move", way["above cube"]),
             _Step("move", way["grasp"]),
@@ -153,6 +191,24 @@ class TowerAutopilot:
             _Step("move", way["release"]),
             _Step("grip", grip=0.0, seconds=GRIP_OPEN_S),
             _Step("wait", seconds=0.3),
+            _Step("mark", mark="place", cube=name),
+            _Step("move", way["retreat"]),
+        ]
+
+    @staticmethod
+    def _assisted_steps(way, name: str, rest: np.ndarray) -> list[_Step]:
+        """Above the cube, the twin grasps; over the tower, the twin places; each with the
+        operator's own steps to fall back on (autopilot_assist.py has the rule)."""
+        grasp = (_Step("move", way["grasp"]), _Step("grip", grip=1.0, seconds=GRIP_CLOSE_S), _Step("wait", seconds=0.2))
+        release = (_Step("move", way["release"]), _Step("grip", grip=0.0, seconds=GRIP_OPEN_S),
+                   _Step("wait", seconds=0.3))
+        return [
+            _Step("move", way["above cube"], near=name),
+            _Step("assist", grip=1.0, cube=name, fallback=grasp),
+            _Step("mark", mark="pick", cube=name),
+            _Step("move", way["lift"]),
+            _Step("move", way["over tower"], near=name, rest=rest),
+            _Step("assist", grip=0.0, cube=name, fallback=release),
             _Step("mark", mark="place", cube=name),
             _Step("move", way["retreat"]),
         ]
@@ -177,9 +233,17 @@ class TowerAutopilot:
         """
         if self.human is None:  # called directly: t is the real clock too
             self._now = t
+        self._t_ideal = t
+        self._update_ideal(t, tcp, allowed, bound)
+        if self.offset.identity:
+            return self.state
+        return AutopilotState(self.offset.apply(self.state.hand), self.state.grip, self.state.engage, self.state.assist)
+
+    def _update_ideal(self, t: float, tcp, allowed: bool, bound: bool) -> None:
+        """The hand meant at time t (`state`; where it goes out: HandOffset)."""
         if not allowed or (not bound and self._engaged_at is not None and t - self._engaged_at > BIND_GRACE_S):
             self._wait_on(tcp)
-            return self.state
+            return
         if self._engaged_at is None:
             # Engage goes out at once, with the hand exactly on the TCP (the pipeline binds the
             # clutch there: from then on hand pose and TCP target are the same thing). The grace
@@ -188,17 +252,17 @@ class TowerAutopilot:
             self._wait_on(tcp)
             self.state.engage = True
             self._engaged_at = t
-            return self.state
+            return
         self.state.engage = True
         while True:
             if self._step is None:
                 if not self._steps:
                     self._plan_next()
                     if not self._steps:
-                        return self.state  # nothing plannable now: try again next sample
+                        return  # nothing plannable now: try again next sample
                 self._begin(self._steps.pop(0), t)
             if not self._advance(t, tcp):
-                return self.state
+                return
             self._step = None
 
     def _wait_on(self, tcp) -> None:
@@ -209,6 +273,8 @@ class TowerAutopilot:
 
     def _begin(self, step: _Step, t: float) -> None:
         self._step, self._step_started = step, t
+        if step.kind == "assist":
+            self._watch = AssistWatch()
         self._from = (self.state.hand[0].copy(), self.state.hand[1].copy())
         self._grip_from = self.state.grip
         if step.kind == "move":
@@ -227,6 +293,8 @@ class TowerAutopilot:
         if step.kind == "move":
             s = _min_jerk(elapsed / self._duration)
             self.state.hand = (self._from[0] + s * (step.pose[0] - self._from[0]), quat_slerp(self._from[1], step.pose[1], s))
+            if step.near and self._in_reach(step, tcp):
+                return True  # near enough: the operator holds the assist input (the next step)
             if elapsed < self._duration:
                 return False
             arrived = (np.linalg.norm(np.asarray(tcp[0]) - step.pose[0]) < ARRIVED_M
@@ -245,6 +313,8 @@ class TowerAutopilot:
             return s >= 1.0
         if step.kind == "wait":
             return elapsed >= step.seconds
+        if step.kind == "assist":
+            return self._assist_step(step, elapsed)
         if step.kind == "mark":
             self.intents.append(Intent(step.mark, self._now, step.cube))
             if step.mark == "tower":
@@ -255,6 +325,33 @@ class TowerAutopilot:
             self.intents.append(Intent("reset", self._now))
             return True
         raise ValueError(f"unknown autopilot step {step.kind!r}")
+
+
+    def _in_reach(self, step: _Step, tcp) -> bool:
+        """Clearly within the assist's reach (HOLD_WITHIN of it, as the operator judges it by eye,
+        and a novice's eye is biased): the TCP of the cube to take, or the held cube of where it
+        will rest. Holding early hands the twin the rest of the reach or the carry, tremor-free."""
+        centre = np.asarray(self.cube_pose(step.near)[0], float)
+        here = np.asarray(tcp[0], float) if step.rest is None else centre
+        goal = centre if step.rest is None else step.rest
+        return float(np.linalg.norm(here - goal)) < HOLD_WITHIN * self.assist_reach_m
+
+    def _assist_step(self, step: _Step, elapsed: float) -> bool:
+        """Hold the input still until the twin hands back (then meet its grip), or do it oneself."""
+        watch = self._watch
+        if watch.ended is None and (watch.started or elapsed <= ASSIST_WAIT_S):
+            self.state.assist = True
+            return False
+        self.state.assist = False
+        if watch.finished(step.grip):
+            # The operator's grip meets the twin's at once: the assistant keeps the twin's grip
+            # until the operator's comes to it, so nothing jumps, and no time is spent on it.
+            self.assisted += 1
+            self.state.grip = step.grip
+        else:
+            self.unassisted += 1
+            self._steps[:0] = list(step.fallback)
+        return True
 
 
 def _yaw_of(orientation) -> float:

@@ -1,5 +1,6 @@
 """`telesim-gui autopilot --robot R --out DIR [--minutes M] [--speed X] [--participant ID]
-[--condition NAME] [--operator expert|novice] [--seed S] [--record FILE] [--population N --jobs J]`:
+[--condition NAME] [--operator expert|novice] [--seed S] [--assistance MODE] [--record FILE]
+[--population N --jobs J]`:
 a simulated study session, headless, faster than real time (the command line is read in
 telesim_gui/cli.py; this is what it does then).
 
@@ -9,7 +10,9 @@ what it meant to do goes to ground_truth.csv beside the study files, and the two
 With --record, the session also goes to an MCAP file (core/recording), thinned to a modest rate
 since the run may go faster than real time: every sample the operator gives, the target, command
 and timing at 50 Hz, the cubes at 10 Hz, every logged event. With --population, N participants
-run in J worker processes into the one study (population.py).
+run in J worker processes into the one study (population.py). With --assistance, the twin
+helps (core/task/assist/; the condition's `assistance`, every participant's): its starts and
+ends are logged as assist_start / assist_end events, source auto, and sessions.csv times them.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class AutopilotOptions:
     seed: int = 0  # the operator's random seed; a population's base seed (P01 has it, P02 the next, …)
     population: int | None = None  # run this many participants, P01…PNN, into the one study
     jobs: int | None = None  # worker processes for a population; None: one per core
+    assistance: str | None = None  # the twin's help, a spec (`blend?max_blend=0.5`); None: direct
 
     def problems(self) -> list[str]:
         """What is wrong with the options, one line each (empty: nothing)."""
@@ -56,7 +60,25 @@ class AutopilotOptions:
                 out.append("autopilot: --record records one session; it cannot be used with --population")
         if self.jobs is not None and (self.jobs < 1 or self.population is None):
             out.append(f"autopilot: --jobs {self.jobs}: a number of worker processes (>= 1) for --population")
+        try:
+            self.assistance_settings()
+        except ValueError as exc:
+            out.append(f"autopilot: --assistance: {exc}")
         return out
+
+    def assistance_settings(self):
+        """The validated Assistance (direct without --assistance); ValueError saying what is wrong."""
+        from telesim_gui.core.task.assist.modes import DIRECT, parse_assistance
+
+        return parse_assistance(self.assistance) if self.assistance else DIRECT
+
+    def condition_name(self, robot_label: str) -> str:
+        """--condition, else the robot's label, with the mode when the twin helps: so studies
+        run with and without help can be analyzed together as conditions of their own."""
+        if self.condition:
+            return self.condition
+        mode = self.assistance_settings().mode
+        return robot_label if mode == "direct" else f"{robot_label}, {mode}"
 
     def operator_model(self, seed: int | None = None):
         """The simulated person for `seed` (default: --seed), or None for the ideal hand."""
@@ -122,8 +144,9 @@ def _open_study(options: AutopilotOptions):
         return EXIT_BAD_INPUT
     try:
         protocol = Protocol(name="autopilot", order="fixed", training_s=0.0, task_s=options.minutes * 60.0,
-                            conditions=[Condition(name=options.condition or loaded.label, robot=ref,
-                                                  controller=controller(options), source="autopilot")])
+                            conditions=[Condition(name=options.condition_name(loaded.label), robot=ref,
+                                                  controller=controller(options), source="autopilot",
+                                                  assistance=options.assistance_settings())])
     except ValueError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -181,8 +204,9 @@ def controller(options: AutopilotOptions) -> str:
 
 
 def _simulate(options, loaded, journal, protocol, participant, recorder=None, should_stop=lambda: False) -> int:
-    from telesim_gui.core.recording.taps import TaskTap
+    from telesim_gui.core.recording.taps import AssistTap, TaskTap
     from telesim_gui.core.study.export_journal import export_from_journal
+    from telesim_gui.core.task.assist.assisted_source import AssistState
     from telesim_gui.core.task.headless import run_headless
     from telesim_gui.core.task.session_log import SimulatedSession
 
@@ -193,10 +217,15 @@ def _simulate(options, loaded, journal, protocol, participant, recorder=None, sh
         return EXIT_BAD_INPUT
     print(f"autopilot on {loaded.label}: {options.minutes:g} simulated minute(s)…", file=sys.stderr)
     tap = TaskTap(recorder, loaded.profile.arm.joint_names) if recorder else None
+    assist_tap = AssistTap(recorder) if recorder else None
+    if assist_tap is not None:
+        assist_tap.cycle(0.0, AssistState(options.assistance_settings().mode))  # the file says the mode
     run = run_headless(loaded, options.minutes * 60.0, speed=options.speed, on_time=session.time,
                        on_event=lambda e: session.event(e.kind, e.cube),
                        on_intent=lambda i: session.event("reset") if i.kind == "reset" else None, on_step=tap,
-                       should_stop=should_stop, operator=options.operator_model())
+                       should_stop=should_stop, operator=options.operator_model(),
+                       assistance=options.assistance_settings(), on_assist=session.assist,
+                       on_assist_state=assist_tap.cycle if assist_tap else None)
     session.finish(should_stop(), options.minutes * 60.0)
     written = export_from_journal(journal, options.out, source="auto", session_ids=[session.session_id])
     for path in [*written, write_truth(options.out, session.session_id, run)]:
@@ -220,8 +249,12 @@ def write_truth(out: Path, session_id: str, run) -> Path:
 def summary(run, late: int = 0) -> str:
     """What a run did, in one line's worth: towers, picks, …, moves given up, holds."""
     counts = {k: sum(1 for e in run.detected if e.kind == k) for k in ("pick", "place", "drop", "collapse", "tower")}
+    helped = getattr(run, "assistance", "direct")
+    assisted = (f"; {helped}: {sum(1 for e in run.assists if e.kind == 'assist_start')} assist(s)"
+                + (f", {run.assisted} grasp(s) and place(s) finished by the twin, {run.unassisted} left to the "
+                   "operator" if helped == "assisted_grasp" else "")) if helped != "direct" else ""
     return (f"towers {counts['tower']}, picks {counts['pick']}, places {counts['place']}, drops {counts['drop']}, "
-            f"collapses {counts['collapse']}; moves given up {run.gave_up}, holds {run.holds}"
+            f"collapses {counts['collapse']}; moves given up {run.gave_up}, holds {run.holds}" + assisted
             + (f"; {late} event(s) after the phase ended" if late else ""))
 
 

@@ -15,6 +15,12 @@ joint reset leaves them — each checked bit for bit against what it replaced
 (tests/task/test_headless_fast_paths.py). What is left is mostly PyBullet's own calls (resets,
 distance queries, the physics step) and a few small matrix products and eigh per cycle; the
 split is in docs/command-line.md (autopilot, "How fast").
+
+With `assistance` (not direct), an Assistant (core/task/assist/) stands between the operator's
+samples and the pipeline as it does live, planning at once rather than on a thread (so the run
+stays deterministic): every operator sample goes through it, its starts and ends are handed
+over each sample (`on_assist`) and told to the autopilot, which holds the assist input by its
+own rule (autopilot_assist.py).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from telesim_gui.core.model.srdf import disabled_pairs
 from telesim_gui.core.motion.pipeline import MotionPipeline
 from telesim_gui.core.rig.build import build_pipeline
 from telesim_gui.core.rig.plan import RigPlan
+from telesim_gui.core.study.protocol import Assistance
 from telesim_gui.core.task.autopilot import Intent, TowerAutopilot
 from telesim_gui.core.task.detector import TaskEvent
 from telesim_gui.core.task.grasp_plan import GraspPlanner
@@ -54,6 +61,10 @@ class AutopilotRun:
     holds: int = 0
     misses: list = field(default_factory=list)
     unplanned: int = 0
+    assistance: str = "direct"
+    assisted: int = 0  # grasps and places the twin finished for the operator (assisted_grasp)
+    unassisted: int = 0  # ones it refused or left unfinished, which the operator then did
+    assists: list = field(default_factory=list)  # the assistant's AssistEvents, in order
 
     @property
     def speedup(self) -> float:
@@ -78,13 +89,17 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
                  on_time: Callable[[float], None] | None = None,
                  should_stop: Callable[[], bool] = lambda: False,
                  on_step: Callable[[JointCommand, PoseSample | None, MotionPipeline, TaskTwin], None] | None = None,
-                 operator: OperatorModel | None = None) -> AutopilotRun:
+                 operator: OperatorModel | None = None, assistance: Assistance | None = None,
+                 on_assist: Callable | None = None, on_assist_state: Callable | None = None) -> AutopilotRun:
     """Run the autopilot for `seconds` of simulated time. `speed`: at most this × real time
     (None: as fast as possible). Events and intents are handed over as they happen; `on_time(t)`
     is told the simulated time every 10 ms (a study session's clock follows it); `on_step` sees
     every cycle once the task has followed its command (the recorder's tap). `operator`: a
-    simulated person plays the scripted hand (operator_model.py; None: the ideal hand). The same
-    profile, seconds and operator (with its seed) give the same run, event for event."""
+    simulated person plays the scripted hand (operator_model.py; None: the ideal hand).
+    `assistance`: the twin helps (None or direct: it does not); `on_assist(event)` is handed each
+    AssistEvent as it comes. The same profile, seconds, operator (with its seed) and assistance
+    give the same run, event for event. `on_assist_state(t, state)` sees the AssistState after each
+    operator sample (the recorder's /assist/state)."""
     with ExitStack() as stack:
         pipeline = build_pipeline(loaded, RigPlan(source=None, output=None, gripper=None), stack)
         task = TaskTwin(loaded)
@@ -95,20 +110,51 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
         if operator is not None:
             pilot.use_operator(operator)
         run = AutopilotRun()
+        helper = _assistant(loaded, pipeline, task, pilot, assistance, run, on_assist, on_assist_state, stack)
         wall0 = time.perf_counter()
         try:
-            _drive(run, pipeline, task, pilot, seconds, speed, on_event, on_intent, on_time, should_stop, on_step)
+            _drive(run, pipeline, task, pilot, seconds, speed, on_event, on_intent, on_time, should_stop, on_step,
+                   helper)
         finally:
             run.wall_s = time.perf_counter() - wall0
             run.towers, run.gave_up, run.holds = pilot.towers, pilot.gave_up, pipeline.counters.holds
             run.misses = list(pilot.misses)
             run.unplanned = pilot.unplanned
+            run.assisted, run.unassisted = pilot.assisted, pilot.unassisted
     return run
 
 
+def _assistant(loaded, pipeline, task, pilot, assistance, run, on_assist, on_state, stack) -> Callable | None:
+    """`help(sample) -> sample` through the Assistant, which it closes at the end (it owns a twin
+    world); None for direct control, where the operator's samples go straight to the pipeline."""
+    if assistance is None or assistance.mode == "direct":
+        return None
+    from telesim_gui.core.task.assist.assisted_source import Assistant
+
+    assistant = Assistant.for_pipeline(assistance, loaded, pipeline, task, threaded=False)
+    stack.callback(assistant.close)
+    run.assistance = assistance.mode
+    pilot.use_assistance(assistance.mode, assistance.reach_m)
+
+    def help_with(sample: PoseSample) -> PoseSample:
+        emitted = assistant.process(sample)
+        for event in assistant.take_events():
+            run.assists.append(event)
+            rebind = assistant.rebind
+            pilot.assist_event(event.kind, event.note, rebind.position, rebind.orientation)
+            if on_assist is not None:
+                on_assist(event)
+        if on_state is not None:
+            on_state(sample.t, assistant.state)
+        return emitted
+
+    return help_with
+
+
 def _drive(run: AutopilotRun, pipeline, task: TaskTwin, pilot: TowerAutopilot, seconds: float, speed,
-           on_event, on_intent, on_time, should_stop, on_step) -> None:
-    """One thread, in order each cycle: sample, pipeline step, physics, detector."""
+           on_event, on_intent, on_time, should_stop, on_step, helper=None) -> None:
+    """One thread, in order each cycle: sample (through the assistant, if any), pipeline step,
+    physics, detector."""
     period = 1.0 / pipeline.settings.rate_hz
     every = max(int(round(pipeline.settings.rate_hz / SAMPLE_HZ)), 1)
     sample = None
@@ -122,7 +168,10 @@ def _drive(run: AutopilotRun, pipeline, task: TaskTwin, pilot: TowerAutopilot, s
         if k % every == 0:
             state = pilot.update(t, task.tcp_pose(), bound=pipeline.clutch.engaged)
             sample = PoseSample(t=t, position=state.hand[0].copy(), orientation=state.hand[1].copy(),
-                                grip=state.grip, engage=state.engage, frame="robot", received=t)
+                                grip=state.grip, engage=state.engage, frame="robot", received=t,
+                                assist=state.assist)
+            if helper is not None:
+                sample = helper(sample)
         cmd = pipeline.step(sample, t)
         task.follow(cmd)
         if on_step is not None:

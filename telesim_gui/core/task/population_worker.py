@@ -34,6 +34,7 @@ class Setting:
     minutes: float
     speed: float | None
     operator: str | None  # expert, novice; None: the ideal scripted hand
+    assistance: str | None = None  # the twin's help, as --assistance spells it; None: direct
 
 
 @dataclass
@@ -46,15 +47,17 @@ class ParticipantRun:
 
 def run_participant(loaded, job: ParticipantJob, setting: Setting, should_stop: Callable[[], bool]) -> ParticipantRun:
     """The participant's whole session, headless, recorded as a Timeline for the parent."""
+    from telesim_gui.core.task.assist.modes import parse_assistance
     from telesim_gui.core.task.headless import run_headless
     from telesim_gui.core.task.operator_model import preset
 
     timeline = Timeline()
     operator = preset(setting.operator, job.seed) if setting.operator else None
+    assistance = parse_assistance(setting.assistance) if setting.assistance else None
     run = run_headless(loaded, setting.minutes * 60.0, speed=setting.speed, on_time=timeline.time,
                        on_event=lambda e: timeline.event(e.kind, e.cube),
                        on_intent=lambda i: timeline.event("reset") if i.kind == "reset" else None,
-                       should_stop=should_stop, operator=operator)
+                       should_stop=should_stop, operator=operator, assistance=assistance, on_assist=timeline.assist)
     return ParticipantRun(job, run, timeline, stopped=should_stop())
 
 

@@ -6,6 +6,8 @@ population (`--population N --jobs J`) each participant runs in a worker process
 write the study's journal: there a Timeline records the same calls, and the parent, which owns
 the journal, replays them into a SimulatedSession — the session then reads the same clock at
 every call as it would have live, so the journal holds what a single run would have written.
+The twin's help starting and ending (`assist(event)`) is logged the same way: events of kinds
+assist_start and assist_end, source auto, the goal as the cube and why it ended as the note.
 """
 
 from __future__ import annotations
@@ -44,26 +46,31 @@ class SimulatedSession:
         if crosses_tenth(t):
             self.session.tick()
 
-    def event(self, kind: str, cube: str = "") -> None:
+    def event(self, kind: str, cube: str = "", note: str = "") -> None:
         from telesim_gui.core.recording.taps import record_study_event
         from telesim_gui.core.study.session import SessionStateError
 
         try:
-            logged = self.session.log(kind, cube=cube, source=AUTO)
+            logged = self.session.log(kind, cube=cube, note=note, source=AUTO)
         except SessionStateError:
             self.late += 1  # detected after the phase's time ran out: not part of the task
             return
         if self.recorder:
             record_study_event(self.recorder, self.now, logged)
 
+    def assist(self, event) -> None:
+        """The assistant's AssistEvent: its start or end, logged as the twin's own mark. One
+        after the phase's time is not part of the task (counted in `late` as any event)."""
+        self.event(event.kind, event.goal, event.note)
+
     def replay(self, timeline: Timeline) -> None:
         """What a worker's run said, in order, each at the clock it was said at."""
-        for t, kind, cube in timeline.entries:
+        for t, kind, cube, note in timeline.entries:
             self.now = t
             if kind == TICK:
                 self.session.tick()
             else:
-                self.event(kind, cube)
+                self.event(kind, cube, note)
 
     def finish(self, stopped: bool, task_s: float) -> None:
         """The phase ends by itself at task_s (or where the run was stopped); the session closes."""
@@ -75,16 +82,20 @@ class SimulatedSession:
 
 @dataclass
 class Timeline:
-    """The calls a run made on its session, as (clock, kind, cube): kind TICK for a tick. Filled
-    through the same time()/event() a SimulatedSession has, in a process without the journal."""
+    """The calls a run made on its session, as (clock, kind, cube, note): kind TICK for a tick.
+    Filled through the same time()/event()/assist() a SimulatedSession has, in a process without
+    the journal."""
 
-    entries: list[tuple[float, str, str]] = field(default_factory=list)
+    entries: list[tuple[float, str, str, str]] = field(default_factory=list)
     now: float = 0.0
 
     def time(self, t: float) -> None:
         self.now = t
         if crosses_tenth(t):
-            self.entries.append((t, TICK, ""))
+            self.entries.append((t, TICK, "", ""))
 
-    def event(self, kind: str, cube: str = "") -> None:
-        self.entries.append((self.now, kind, cube))
+    def event(self, kind: str, cube: str = "", note: str = "") -> None:
+        self.entries.append((self.now, kind, cube, note))
+
+    def assist(self, event) -> None:
+        self.event(event.kind, event.goal, event.note)

@@ -12,7 +12,10 @@ from telesim_gui.core.study.analysis.paired_tests import TEST_COLUMNS, PairedTes
 from telesim_gui.core.study.analysis.scores import (
     ParticipantScores,
     conditions_of,
+    knows_modes,
+    mode_of,
     participant_scores,
+    study_metrics,
 )
 from telesim_gui.core.study.analysis.seq import SeqStats, draw_seq, seq_stats
 from telesim_gui.core.study.analysis.summary import SUMMARY_COLUMNS, SummaryRow, summary_table
@@ -23,6 +26,7 @@ from telesim_gui.core.study.analysis.towers import (
     draw_tower_times,
     tower_table,
 )
+from telesim_gui.core.study.analysis.towers_by_mode import draw_towers_by_mode
 from telesim_gui.core.study.exports import (
     StudyData,
     StudyFileError,
@@ -33,7 +37,7 @@ from telesim_gui.core.study.exports import (
 from telesim_gui.core.study.metrics import RATES, SOURCE_CHOICES, SourceChoice
 
 PARTICIPANT_COLUMNS = ("participant_id", "condition", "picks", "places", "drops", "collapses", "towers",
-                       *RATES, "tower_times_s", "seq", "source")
+                       *RATES, "tower_times_s", "seq", "source", "assistance", "assisted_s", "assisted_share")
 
 
 @dataclass
@@ -60,7 +64,8 @@ def _participant_cells(s: ParticipantScores) -> list[str]:
     t = s.task
     return [s.participant_id, s.condition, str(t.picks), str(t.places), str(t.drops), str(t.collapses),
             str(t.towers), *(fmt_number(t.rate(r), 10) for r in RATES),
-            ";".join(fmt_number(x) for x in t.tower_times_s), fmt_number(s.seq), t.source]
+            ";".join(fmt_number(x) for x in t.tower_times_s), fmt_number(s.seq), t.source, mode_of(s),
+            fmt_number(t.assisted_s), fmt_number(t.assisted_share, 10)]
 
 
 def _notes(scores: Sequence[ParticipantScores], conditions: Sequence[str], source: str) -> list[str]:
@@ -93,11 +98,11 @@ def analyze_study(study: StudyData, out_dir: Path, source: SourceChoice = "manua
     scores = participant_scores(study, source)
     if not scores:
         raise StudyFileError([f"{', '.join(map(str, study.files)) or 'the study'}: no task phase to analyze"])
-    conditions = conditions_of(scores)
+    conditions, metrics = conditions_of(scores), study_metrics(scores)
     result = AnalysisResult(
         Path(out_dir), source, list(study.files), conditions, sorted({s.participant_id for s in scores}),
-        scores, summary_table(scores, conditions), tower_table(scores, conditions),
-        paired_tests(scores, conditions), seq_stats(scores, conditions), notes=_notes(scores, conditions, source))
+        scores, summary_table(scores, conditions, metrics), tower_table(scores, conditions),
+        paired_tests(scores, conditions, metrics), seq_stats(scores, conditions), notes=_notes(scores, conditions, source))
     out = result.out_dir
     result.written += [
         write_csv(out / "summary.csv", SUMMARY_COLUMNS, (r.cells() for r in result.summary)),
@@ -109,6 +114,8 @@ def analyze_study(study: StudyData, out_dir: Path, source: SourceChoice = "manua
         result.written += draw_completion(result.towers, conditions, out)
         result.written += draw_tower_times(result.towers, conditions, out)
         result.written += draw_seq(result.seq, out)
+        if knows_modes(scores):  # files from before the modes were exported: all direct, nothing to compare
+            result.written += draw_towers_by_mode(scores, out)
     result.elapsed_s = time.perf_counter() - started
     return result
 

@@ -19,6 +19,9 @@ from telesim_gui.core.study.metrics import (
 )
 
 METRICS: tuple[str, ...] = (*RATES, "towers", "seq")
+# The twin's help, for studies whose files say the conditions' modes (study_metrics): conditions
+# that differ only in their mode are summarised and paired on it too (0 under direct control).
+ASSIST_METRIC = "assisted_share"
 SEQ_ITEMS = ("seq", "single_ease_question")  # questionnaire.csv item names that hold the SEQ
 
 
@@ -37,6 +40,8 @@ class ParticipantScores:
             return float(self.task.towers)
         if metric == "seq":
             return None if self.seq is None else float(self.seq)
+        if metric == ASSIST_METRIC:
+            return self.task.assisted_share
         raise KeyError(f"unknown metric {metric!r} (known: {', '.join(METRICS)})")
 
 
@@ -48,18 +53,23 @@ def phase_results(study: StudyData, source: SourceChoice = "manual") -> list[Pha
     result = [m if m.key in with_events or m.key not in exported else exported[m.key] for m in counted]
     seen = {m.key for m in result}
     result += [m for m in study.sessions if m.key not in seen]
-    # Rows that came from events only carry no SEQ; sessions.csv may still have it.
-    return [m if m.seq is not None or m.key not in exported else replace(m, seq=exported[m.key].seq)
+    # Rows that came from events only carry no SEQ, nor the condition's assistance mode (the
+    # protocol's, not an event's); sessions.csv may still have them.
+    return [m if m.key not in exported else
+            replace(m, seq=m.seq if m.seq is not None else exported[m.key].seq,
+                    assistance=m.assistance or exported[m.key].assistance)
             for m in result]
 
 
 def _add(a: PhaseMetrics, b: PhaseMetrics) -> PhaseMetrics:
     durations = [d for d in (a.duration_s, b.duration_s) if d is not None]
+    assisted = [x for x in (a.assisted_s, b.assisted_s) if x is not None]
     return replace(a, picks=a.picks + b.picks, places=a.places + b.places, drops=a.drops + b.drops,
                    collapses=a.collapses + b.collapses, towers=a.towers + b.towers,
                    tower_times_s=a.tower_times_s + b.tower_times_s,
                    duration_s=sum(durations) if durations else None, seq=a.seq if a.seq is not None else b.seq,
-                   source=a.source if a.source == b.source else f"{a.source}, {b.source}")
+                   source=a.source if a.source == b.source else f"{a.source}, {b.source}",
+                   assistance=a.assistance or b.assistance, assisted_s=sum(assisted) if assisted else None)
 
 
 def participant_scores(study: StudyData, source: SourceChoice = "manual") -> list[ParticipantScores]:
@@ -84,3 +94,18 @@ def participant_scores(study: StudyData, source: SourceChoice = "manual") -> lis
 
 def conditions_of(scores: list[ParticipantScores]) -> list[str]:
     return sorted({s.condition for s in scores})
+
+
+def knows_modes(scores: list[ParticipantScores]) -> bool:
+    """Whether the files say the conditions' assistance modes (written since issue 17)."""
+    return any(s.task.assistance for s in scores)
+
+
+def study_metrics(scores: list[ParticipantScores]) -> tuple[str, ...]:
+    """The metrics the study's tables have: METRICS, and assisted_share where the modes are known."""
+    return (*METRICS, ASSIST_METRIC) if knows_modes(scores) else METRICS
+
+
+def mode_of(score: ParticipantScores) -> str:
+    """The condition's assistance mode; `direct` where the files do not say (they predate it)."""
+    return score.task.assistance or "direct"
