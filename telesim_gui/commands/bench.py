@@ -32,6 +32,8 @@ def bench(args) -> int:
 
 
 def bench_gui(args) -> int:
+    """The window measured (ui/bench_gui.py); with --cameras N, N cameras in its dock recorded by
+    the Record button: exit 1 if any of their pictures was not recorded."""
     from telesim_gui.core.devices.scripts.trajectories import SCRIPTS
 
     if not args.seconds > 0:
@@ -53,7 +55,10 @@ def bench_gui(args) -> int:
     except RuntimeError as exc:
         return bad([f"bench-gui: {exc}"])
     print(json.dumps(result, indent=2) if args.json else format_bench_gui(result))
-    return EXIT_OK
+    dropped = result.get("cameras", {}).get("dropped", 0)
+    if dropped:
+        print(f"bench-gui: {dropped} camera picture(s) were not recorded", file=sys.stderr)
+    return EXIT_FAILURE if dropped else EXIT_OK
 
 
 def bench_estop(args) -> int:

@@ -8,9 +8,10 @@ same scene and size — the frame rates the app's renderer and TinyRenderer give
 Before all that it times the window's start, cold (in an empty cache folder) and warm (the same
 folder again): to a ready pipeline and to the first painted frame.
 
-With `cameras` (N), the Cameras dock shows N simulated cameras throughout the measured run:
-640x480 30 fps video files made for the run, so the figures say what the camera views cost the
-window (its painted fps beside the cameras' own painted, captured and dropped frames).
+With `cameras` (N), the Cameras dock shows N simulated 640x480 30 fps cameras throughout the
+measured run and the Record button records them with the session (ui/bench_gui_cameras.py): the
+figures say what cameras and a recording cost the window (its painted fps, p50 and the slowest
+second) and the loop, and each camera's pictures taken, written to the file and dropped.
 """
 
 from __future__ import annotations
@@ -27,9 +28,9 @@ import numpy as np
 from PySide6.QtCore import QElapsedTimer, QTimer
 from PySide6.QtWidgets import QApplication
 
-from telesim_gui.core.devices.camera.simulated_video import FPS, SIZE, write_simulated_video
 from telesim_gui.core.teleop.requests import UseSource
 from telesim_gui.render.process import RendererProcess
+from telesim_gui.ui import bench_gui_cameras as cams
 from telesim_gui.ui.main_window import RENDER_SIZE, MainWindow
 from telesim_gui.ui.twin_renderer import renderer_ref
 
@@ -157,8 +158,12 @@ def _measure(app: QApplication, window: MainWindow, seconds: float, say) -> dict
     probe.timer.start()
     rss_peak = 0.0
     end = t0 + seconds
+    each_s: list[float] = []  # the painted fps of each whole second
     while time.monotonic() < end:
+        began, painted = time.monotonic(), window.twin_view.painted_frames
         _spin(app, min(1.0, end - time.monotonic()))
+        if time.monotonic() - began >= 0.99:
+            each_s.append((window.twin_view.painted_frames - painted) / (time.monotonic() - began))
         pipeline_rss = _rss_mb(controller.pid) if controller.pid else 0.0
         rss_peak = max(rss_peak, _rss_mb() + _rss_mb(renderer.pid) + pipeline_rss)
     probe.timer.stop()
@@ -173,6 +178,8 @@ def _measure(app: QApplication, window: MainWindow, seconds: float, say) -> dict
         "view": {"width": RENDER_SIZE[0], "height": RENDER_SIZE[1]},
         "renderer": renderer.renderer_detail,
         "painted_fps": (window.twin_view.painted_frames - painted0) / elapsed,
+        "painted_fps_p50": float(np.median(each_s)) if each_s else float("nan"),
+        "painted_fps_min": float(min(each_s)) if each_s else float("nan"),
         "rendered_fps": (render_stats["frames"] - rendered0) / elapsed,
         "render_ms": {"mean": render_stats["mean_ms"], "p99": render_stats["p99_ms"]},
         "stall_ms": probe.stalls_ms(),
@@ -208,17 +215,19 @@ def _compare_uncapped(app: QApplication, window: MainWindow, say) -> dict:
 @contextlib.contextmanager
 def _empty_cache():
     """An empty cache folder for this process and the ones it spawns, removed afterwards: a cold
-    start without throwing away the user's own cache."""
-    saved = os.environ.get(CACHE_ENV)
+    start without throwing away the user's own cache. The data folder (where a recording made
+    with --cameras goes) is put back afterwards too."""
+    saved = {name: os.environ.get(name) for name in (CACHE_ENV, cams.DATA_ENV)}
     folder = tempfile.mkdtemp(prefix="telesim-bench-cache-")
     os.environ[CACHE_ENV] = folder
     try:
         yield Path(folder)
     finally:
-        if saved is None:
-            os.environ.pop(CACHE_ENV, None)
-        else:
-            os.environ[CACHE_ENV] = saved
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
         shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -263,11 +272,13 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
         window, warm = _open_timed(app, robot, renderer)
         try:
             _drive(app, window, script, say)
-            specs = _show_cameras(app, window, cameras, folder, say)
-            before = _camera_counts(window, specs)
+            specs = cams.show_cameras(app, window, cameras, folder, say)
+            feed = cams.start_recording(app, window, folder, say) if specs else None
+            before = cams.display_counts(window, specs)
             result = _measure(app, window, seconds, say)
-            if specs:
-                result["cameras"] = _camera_figures(window, specs, before, result["seconds"])
+            if feed is not None:
+                path = cams.stop_recording(app, window, feed, say)
+                result["cameras"] = cams.camera_figures(window, specs, before, result["seconds"], feed, path)
             result["startup_s"] = {"cold": cold, "warm": warm}
             result.update(_compare_uncapped(app, window, say))
             return result
@@ -275,63 +286,11 @@ def bench_gui(robot: str | None = None, seconds: float = 20.0, renderer: str = "
             _close(app, window)
 
 
-def _camera_video(path: Path, shade: int) -> Path:
-    """A 640x480 30 fps simulated camera's video (core/devices/camera/simulated_video.py)."""
-    try:
-        return write_simulated_video(path, shade)
-    except RuntimeError as exc:
-        raise RuntimeError(f"--cameras: {exc}") from None
-
-
-def _show_cameras(app: QApplication, window: MainWindow, n: int, folder: Path, say) -> list[str]:
-    """N simulated cameras in the window's Cameras dock, in front, each painting."""
-    if n <= 0:
-        return []
-    say(f"opening {n} simulated camera(s) in the Cameras dock")
-    specs = [f"camera:file={_camera_video(folder / f'camera{i}.avi', 60 * i)}" for i in range(n)]
-    dock = window.camera_dock
-    problems = dock.panel.open(specs)
-    if problems:
-        raise RuntimeError("--cameras: " + "; ".join(problems))
-    dock.show()
-    dock.raise_()
-    tiles = [dock.panel.tiles[spec] for spec in specs]
-    if not _spin(app, READY_TIMEOUT_S, lambda: all(t.picture.painted_frames > 0 for t in tiles)):
-        raise RuntimeError("--cameras: the Cameras dock painted no picture: "
-                           + "; ".join(r.line for r in dock.cameras.reports()))
-    return specs
-
-
-def _camera_counts(window: MainWindow, specs: list[str]) -> list[tuple[int, int, int]]:
-    """(painted, captured, dropped) of each camera now."""
-    counts = []
-    for spec in specs:
-        status = window.camera_dock.cameras.camera(spec).status()
-        counts.append((window.camera_dock.panel.tiles[spec].picture.painted_frames, status.captured, status.dropped))
-    return counts
-
-
-def _camera_figures(window: MainWindow, specs: list[str], before: list, seconds: float) -> dict:
-    after = _camera_counts(window, specs)
-    return {"count": len(specs), "size": list(SIZE), "fps": FPS,
-            "painted_fps": [(a[0] - b[0]) / seconds for a, b in zip(after, before, strict=True)],
-            "captured_fps": [(a[1] - b[1]) / seconds for a, b in zip(after, before, strict=True)],
-            "dropped": [a[2] - b[2] for a, b in zip(after, before, strict=True)]}
-
-
-def _format_cameras(c: dict) -> list[str]:
-    def each(values) -> str:
-        return ", ".join(f"{v:.1f}" for v in values)
-
-    return [f"  cameras: {c['count']} × {c['size'][0]}×{c['size'][1]} {c['fps']:g} fps files: painted "
-            f"{each(c['painted_fps'])} fps, captured {each(c['captured_fps'])} fps, dropped "
-            f"{', '.join(str(d) for d in c['dropped'])}"]
-
-
 def format_bench_gui(r: dict) -> str:
     return "\n".join([
         f"{r['robot']}: {r['view']['width']}×{r['view']['height']} view, {r['seconds']:.0f} s, {r['renderer']}",
-        f"  painted {r['painted_fps']:5.1f} fps   rendered {r['rendered_fps']:5.1f} fps "
+        f"  painted {r['painted_fps']:5.1f} fps (p50 {r['painted_fps_p50']:.1f}, slowest second "
+        f"{r['painted_fps_min']:.1f})   rendered {r['rendered_fps']:5.1f} fps "
         f"(draw {r['render_ms']['mean']:.0f} ms mean, {r['render_ms']['p99']:.0f} ms p99)",
         f"  event-loop stall p99 {r['stall_ms']['p99']:.1f} ms, max {r['stall_ms']['max']:.1f} ms",
         f"  pipeline {r['pipeline']['rate_hz']:.0f} Hz, cycle p99 {r['pipeline']['cycle_p99_ms']:.2f} ms, "
@@ -344,5 +303,5 @@ def format_bench_gui(r: dict) -> str:
         "first frame {cold[first_frame]:.1f} cold, {warm[first_frame]:.1f} warm".format(**r["startup_s"]),
         f"  same scene, no frame cap: {r['uncapped'].get('fps', float('nan')):.1f} fps with {r['renderer']}, "
         f"{r['tiny'].get('fps', float('nan')):.1f} fps with TinyRenderer → {r['speedup_vs_tiny']:.1f}×",
-        *(_format_cameras(r["cameras"]) if "cameras" in r else []),
+        *(cams.format_cameras(r["cameras"]) if "cameras" in r else []),
     ])

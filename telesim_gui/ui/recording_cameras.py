@@ -4,13 +4,16 @@ study phase), and a study's own cameras (its protocol's `cameras:`) opened in th
 The cameras live in the window's process (the dock shows them), but their pictures must reach
 the recording without passing through the pipeline's process, whose interpreter the 500 Hz loop
 needs to itself, and without the window's thread encoding them. So while a recording runs, a
-CameraFeed (core/recording/camera_feed.py) reads each camera's newest frame on threads of its
-own, encodes it as JPEG there (OpenCV lets go of the interpreter while it encodes) and sends it
-straight to the recording's writer process, at the address the recording's status carries.
+CameraFeed (core/recording/camera_feed.py) takes every picture each camera captures (it is the
+camera's frame listener), encodes it as JPEG on threads of its own (OpenCV lets go of the
+interpreter while it encodes) and sends it straight to the recording's writer process, at the
+address the recording's status carries.
 
 The feed starts once the pipeline has answered (the address is in its next status, polled here
-every POLL_MS) and stops when the recording does; stopping waits for its last pictures on a
-thread of its own, never on the window's. A camera added while recording is recorded from the
+every POLL_MS) and stops when the recording does. A Stop loses no picture already taken: the
+writer tells the feed the recording ends and reads what it still sends before it ends the file
+(camera_sink.py), and stopping the feed here waits for its last pictures on a thread of its own,
+never on the window's. A camera added while recording is recorded from the
 next recording on (a recording's channels are fixed when its feed starts).
 """
 

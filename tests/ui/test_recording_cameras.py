@@ -29,10 +29,14 @@ def _frames(path):
     return [(topic, t, image) for topic, t, image in read_camera_frames(path)]
 
 
-def test_the_record_button_records_the_docks_cameras_with_their_own_pictures(qtbot, qapp, tmp_path_factory, tmp_path):
+def test_the_record_button_records_the_docks_cameras_and_a_stop_loses_none(qtbot, qapp, tmp_path_factory, tmp_path):
+    """One window for three things: the dock's cameras recorded with their own pictures, a camera
+    that is not open said so (and recorded from when it comes, so no channel yet), and the Stop
+    pressed while the cameras run: every picture the feed took is in the file, none dropped."""
     front = f"camera:file={write_video(tmp_path / 'front.avi', 60)}"
     side = f"camera:file={write_video(tmp_path / 'side.avi', 60, first=1000)}"
-    with window_in_own_folders(tmp_path_factory, devices={"camera": [front, side]}) as (win, base):
+    gone = f"camera:file={tmp_path / 'nope.avi'}"
+    with window_in_own_folders(tmp_path_factory, devices={"camera": [front, side, gone]}) as (win, base):
         qtbot.waitUntil(lambda: win.controller is not None and win.controller.pid is not None, timeout=WAIT_MS)
         qtbot.waitUntil(lambda: all(win.camera_dock.cameras.latest(s) is not None for s in (front, side)),
                         timeout=WAIT_MS)
@@ -40,17 +44,21 @@ def test_the_record_button_records_the_docks_cameras_with_their_own_pictures(qtb
         assert win.recordings.control.start(path)
         cameras = win.recordings.cameras
         qtbot.waitUntil(lambda: cameras.feed is not None, timeout=WAIT_MS)
-        qtbot.waitUntil(lambda: all(s.sent >= 45 for s in cameras.feed.status().values()), timeout=WAIT_MS)
+        assert "no picture yet from camera cam2" in cameras.problem
+        assert "cam2" in win.statusBar().currentMessage()
+        qtbot.waitUntil(lambda: all(s.sent >= 45 for label, s in cameras.feed.status().items() if label != "cam2"),
+                        timeout=WAIT_MS)
         feed = cameras.feed
-        win.recordings.control.stop()
+        win.recordings.control.stop()  # while the cameras run
         qtbot.waitUntil(lambda: cameras.feed is None and feed.ended, timeout=WAIT_MS)
         qtbot.waitUntil(lambda: Recording(path, {COMMAND}).complete or _complete(path), timeout=WAIT_MS)
     channels = camera_channels(path)
     assert set(channels) == {"/camera/cam0/compressed", "/camera/cam1/compressed"}
     frames = _frames(path)
-    for topic, first in (("/camera/cam0/compressed", 0), ("/camera/cam1/compressed", 1000)):
-        mine = [(t, image) for tp, t, image in frames if tp == topic]
-        assert len(mine) >= 45
+    status = feed.status()
+    for label, first in (("cam0", 0), ("cam1", 1000)):
+        mine = [(t, image) for tp, t, image in frames if tp == f"/camera/{label}/compressed"]
+        assert status[label].dropped == 0 and len(mine) == status[label].taken >= 45, status[label]
         times = np.array([t for t, _ in mine])
         assert np.all(np.diff(times) > 0), "in capture order, on the session's clock"
         commands = [r.t for r in Recording(path, {COMMAND})]
@@ -98,16 +106,3 @@ def test_a_study_brings_its_named_cameras_and_its_phase_records_them_by_name(qtb
     assert len(times) >= 25
     rate = (len(times) - 1) / (times[-1] - times[0])
     assert rate < 12, f"the protocol's 10 fps cap holds ({rate:.1f} fps; the camera gives 30)"
-
-
-def test_recording_with_a_camera_that_is_not_open_says_so(qtbot, qapp, tmp_path_factory, tmp_path):
-    good = f"camera:file={write_video(tmp_path / 'good.avi', 30)}"
-    gone = f"camera:file={tmp_path / 'nope.avi'}"
-    with window_in_own_folders(tmp_path_factory, devices={"camera": [good, gone]}) as (win, base):
-        qtbot.waitUntil(lambda: win.controller is not None and win.controller.pid is not None, timeout=WAIT_MS)
-        qtbot.waitUntil(lambda: win.camera_dock.cameras.latest(good) is not None, timeout=WAIT_MS)
-        assert win.recordings.control.start(base / "one-gone.mcap")
-        qtbot.waitUntil(lambda: win.recordings.cameras.feed is not None, timeout=WAIT_MS)
-        assert "no picture yet from camera cam1" in win.recordings.cameras.problem
-        assert "cam1" in win.statusBar().currentMessage()
-        win.recordings.control.stop()

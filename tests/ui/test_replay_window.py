@@ -102,6 +102,13 @@ def test_the_study_events_are_ticks_that_play_from_before_them(window, recording
     assert window.last_state.last_event is not None and "place" in window.event_label.text()
 
 
+def test_the_status_bar_names_the_file_whole_in_its_tooltip(window):
+    label = window.path_label
+    assert label.full_text == str(window.timeline.path) == label.toolTip()
+    assert label.text() in (label.full_text, label.fontMetrics().elidedText(
+        label.full_text, Qt.TextElideMode.ElideMiddle, label.width())), "cut in the middle if at all"
+
+
 def test_space_plays_and_the_playhead_moves_the_slider(window, qtbot):
     window.seek(window.timeline.start)
     window.set_speed(4.0)

@@ -75,6 +75,7 @@ def _run(loaded: LoadedProfile, plan: RigPlan, seconds: float) -> dict:
                               "state": s.state, "message": s.message}
                       for label, s in feeds.items()}
     out["recording_error"] = rig.recorder.error
+    out["writer_priority"] = getattr(rig.recorder, "writer_priority", "") or "in-process"
     return out
 
 
@@ -113,7 +114,7 @@ def format_record_bench(r: dict) -> str:
              f"JPEG {r['quality']}" + (f", {r['load_processes']} busy processes beside it "
                                       f"(load average {r['load_average']})" if r["load_processes"] else ""),
              f"  pipeline {r['rate_hz']:.1f} Hz, cycle p50/p99/max {cyc['p50']:.0f}/{cyc['p99']:.0f}/{cyc['max']:.0f} µs, "
-             f"watchdog trips {r['watchdog_trips']} ({r['scheduling']})"]
+             f"watchdog trips {r['watchdog_trips']} ({r['scheduling']}); writer: {r['writer_priority']}"]
     for topic, c in r["channels"].items():
         lines.append(f"  {topic:28} received {c['received']:8d}  written {c['written']:8d}  dropped {c['dropped']}")
     for label, c in r["cameras"].items():

@@ -1,26 +1,27 @@
 """CameraFeed: cameras' pictures, as JPEG, into a recording's camera sink (camera_sink.py).
 
-Two threads per camera. The taker asks the camera for its newest frame (`latest()`) every
-TAKE_S and keeps each new one (a new `seq`, at most `fps` a second) in a short line of frames
-(MAX_WAITING); the sender encodes them (OpenCV: RGB to BGR, then JPEG at `quality`; OpenCV lets
-go of the interpreter while it works) and sends them to the recording's writer process on a
-loopback socket of its own. Split so, a picture whose encoding or sending is held up (on a
-loaded machine the sender is sometimes not run for 50 ms, longer than a 30 fps camera's 33 ms)
-waits in the line instead of being replaced in the camera's one-frame slot. Nothing here ever
-makes a camera wait: its capture runs on its own thread and only its newest frame is read, and
-the socket is written without blocking — what it does not take yet waits in a buffer of at
-most `max_pending` bytes, past which a new picture is dropped (and counted), never queued.
+Every picture a camera captures is seen: the feed is the camera's frame listener (core/devices/
+camera/camera.py), called on the camera's capture thread as each frame comes, and puts it — if
+the rate cap (`fps`) lets it through — in a line of frames waiting to be encoded, bounded by
+bytes (`max_waiting`, ~1 s of two 640x480 cameras). Polling the camera's newest frame instead
+lost pictures under load: the capture replaced a frame before the polling thread was run. One
+thread per camera, the sender, encodes what waits (OpenCV: RGB to BGR, then JPEG at `quality`;
+OpenCV lets go of the interpreter while it works) and sends it to the recording's writer process
+on a loopback socket of its own, never blocking: what the socket does not take yet waits in a
+buffer of at most `max_pending` bytes, past which a new picture is dropped (and counted). The
+capture never waits on the feed beyond a few assignments.
 
 Counts per camera (`status()`): `taken` pictures the feed took, `sent` those the writer's socket
 took whole, `skipped` the pictures over the rate cap (by design: not drops), `dropped` those it
-could not encode or send in time — a full line or buffer, a failed encode, a picture the camera
-captured while the taker was not run (a gap in `seq` the cap would have let through), or one
-still unsent when the recording went away.
+could not encode or send in time — a full line or buffer, a failed encode, or one still unsent
+when the recording went away.
 
-A sink that goes away (the recording ended, its writer closed the connection) ends the feed's
-threads by themselves: `ended` turns True and each status says why. `stop()` works from any
-thread: it sends what is already taken (up to FLUSH_S), then closes. Stop the feed before the
-recording, so its last pictures are in the file.
+The end, either way, loses no picture already taken: `stop()` (from any thread) and a recording
+that ends (its writer closes its side of the connection, camera_sink.py) both stop the intake,
+send what waits (up to FLUSH_S) and close the connection, which the writer reads to its end
+before it ends the file. `ended` turns True; each status says how it ended ("stopped": told to;
+"ended": the recording ended; "failed"). A writer that is gone (killed) loses what was on its
+way, counted as dropped.
 """
 
 from __future__ import annotations
@@ -32,35 +33,33 @@ import select
 import socket
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
 from telesim_gui.core.recording.camera_channel import channel_metadata, label_problem
 from telesim_gui.core.recording.camera_sink import CameraSink, camera_message, frame_message, hello
 
-# How often a camera is asked for a new picture. A 30 fps camera gives one every 33 ms on
-# average, but one that fell behind gives the next two a decode apart (~2.5 ms for 640x480 MJPEG):
-# asked less often, the first of the two would be replaced unseen. ~5 us of the interpreter each.
-TAKE_S = 0.002
 SEND_S = 0.005  # how often the sender looks for pictures taken (and at its socket)
-MAX_WAITING = 15  # pictures taken, not yet encoded: half a second of 30 fps, ~14 MB of 640x480
+MAX_WAITING = 32 << 20  # bytes of pictures taken, not yet encoded: ~1 s of 640x480 at 30 fps
 MAX_PENDING = 4 << 20  # bytes per camera the socket has not taken yet: ~2 s of 640x480 at 30 fps
 BURST = 5.0  # pictures the rate cap lets through back to back: a camera catching up is not a skip
 CONNECT_S = 5.0
 FLUSH_S = 2.0
-JOIN_S = 1.0
 MAX_FPS = 1000.0
 
 FeedState = Literal["connecting", "feeding", "stopped", "ended", "failed"]
 
 
 class FeedCamera(Protocol):
-    """What the feed reads of a camera (core/devices/camera's Camera is one)."""
+    """What the feed needs of a camera (core/devices/camera's Camera is one): a listener called
+    on its capture thread with (seq, monotonic capture time, RGB HxWx3 uint8 image)."""
 
     name: str
 
-    def latest(self) -> Any: ...  # a CameraFrame (image RGB HxWx3 uint8, t monotonic, seq) or None
+    def add_frame_listener(self, listener: Callable[[int, float, Any], None]) -> None: ...
+
+    def remove_frame_listener(self, listener: Callable[[int, float, Any], None]) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -102,12 +101,12 @@ class CameraFeed:
     rate or quality. The threads start at once; the window never waits on them."""
 
     def __init__(self, cameras: Mapping[str, FeedCamera], sink: CameraSink, fps: float = 30.0,
-                 quality: int = 80, *, max_pending: int = MAX_PENDING) -> None:
+                 quality: int = 80, *, max_pending: int = MAX_PENDING, max_waiting: int = MAX_WAITING) -> None:
         problem = feed_problem(cameras, fps, quality)
         if problem:
             raise ValueError(problem)
         self.sink = sink
-        self._lanes = [_Lane(label, camera, sink, float(fps), int(quality), max_pending)
+        self._lanes = [_Lane(label, camera, sink, float(fps), int(quality), max_pending, max_waiting)
                        for label, camera in cameras.items()]
         for lane in self._lanes:
             lane.thread.start()
@@ -125,7 +124,7 @@ class CameraFeed:
         return not any(lane.thread.is_alive() for lane in self._lanes)
 
     def stop(self, timeout: float = FLUSH_S + 1.0) -> None:
-        """Send what is encoded, then close; from any thread, twice too."""
+        """Take no more pictures, send those taken, then close; from any thread, twice too."""
         for lane in self._lanes:
             lane.stopping.set()
         deadline = time.monotonic() + timeout
@@ -141,22 +140,24 @@ class CameraFeed:
 
 
 class _Lane:
-    """One camera's two threads and counts. Each count is written by one thread only."""
+    """One camera's intake (its capture thread), its sender thread and counts. Each count is
+    written by one thread only; the line of frames waiting is shared under `_line_lock`."""
 
     def __init__(self, label: str, camera: FeedCamera, sink: CameraSink, fps: float, quality: int,
-                 max_pending: int) -> None:
+                 max_pending: int, max_waiting: int) -> None:
         self.label, self.camera, self.sink = label, camera, sink
-        self.fps, self.quality, self.max_pending = fps, quality, max_pending
+        self.fps, self.quality, self.max_pending, self.max_waiting = fps, quality, max_pending, max_waiting
         self.spec = str(getattr(camera, "name", label))
         self.stopping = threading.Event()
         self.thread = threading.Thread(target=self._send_all, name=f"camera feed {label}", daemon=True)
-        self._taker = threading.Thread(target=self._take_all, name=f"camera feed {label} taker", daemon=True)
         self.state: FeedState = "connecting"
         self.message: str | None = None
-        self._waiting: collections.deque = collections.deque()  # taken, not yet encoded
-        # The taker's counts:
-        self.taken = self.skipped = self._missed = self._overflow = 0
-        self._last_seq: int | None = None
+        self._line_lock = threading.Lock()  # held for a few assignments, on either thread
+        self._waiting: collections.deque = collections.deque()  # (seq, t, image) taken, not yet encoded
+        self._waiting_bytes = 0
+        self._listening = False
+        # The intake's counts (the camera's capture thread):
+        self.taken = self.skipped = self._overflow = 0
         self._last_t: float | None = None
         self._allowance = BURST
         # The sender's:
@@ -168,42 +169,63 @@ class _Lane:
 
     @property
     def dropped(self) -> int:
-        return self._missed + self._overflow + self._lost
+        return self._overflow + self._lost
 
     def status(self) -> CameraFeedStatus:
         return CameraFeedStatus(self.label, self.spec, self.state, self.taken, self.sent, self.skipped,
                                 self.dropped, self.bytes_sent, self.message)
 
-    # --- the taker ------------------------------------------------------------------------------
-    def _take_all(self) -> None:
-        while not self.stopping.wait(TAKE_S):
-            frame = self.camera.latest()
-            if frame is None or not self._admit(frame):
-                continue
-            if len(self._waiting) >= MAX_WAITING:
-                self._overflow += 1  # the sender is far behind: this picture gives way
-                continue
-            self.taken += 1
-            self._waiting.append(frame)
+    # --- the intake, on the camera's capture thread ------------------------------------------------
+    def _listen(self) -> None:
+        self.camera.add_frame_listener(self._on_frame)
+        self._listening = True
 
-    def _admit(self, frame) -> bool:
-        """Whether to take this frame: a new one, within the rate cap. Frames the camera gave
-        since the last one seen count as skipped (over the cap) or dropped (missed)."""
-        seq = int(frame.seq)
-        if self._last_seq is not None and seq == self._last_seq:
-            return False
-        # A first frame, or a new connection's (its seq starts again): one frame, no gap.
-        arrived = 1 if self._last_seq is None or seq < self._last_seq else seq - self._last_seq
-        elapsed = math.inf if self._last_t is None else max(float(frame.t) - self._last_t, 0.0)
-        self._last_seq, self._last_t = seq, float(frame.t)
+    def _stop_listening(self) -> None:
+        if self._listening:
+            self._listening = False
+            with contextlib.suppress(Exception):  # a camera already closed: nothing comes anyway
+                self.camera.remove_frame_listener(self._on_frame)
+
+    def _on_frame(self, seq: int, t: float, image) -> None:
+        """A picture as the camera captured it: into the line (within the rate cap and the
+        line's bytes), never waiting — the capture thread is the camera's."""
+        if self.stopping.is_set() or not self._admit(float(t)):
+            return
+        size = int(getattr(image, "nbytes", 0))
+        with self._line_lock:
+            if self._waiting and self._waiting_bytes + size > self.max_waiting:
+                self._overflow += 1  # the sender is far behind: this picture gives way
+                return
+            self._waiting.append((int(seq), float(t), image))
+            self._waiting_bytes += size
+        self.taken += 1
+
+    def _admit(self, t: float) -> bool:
+        """Whether to take a picture captured at `t`: within the rate cap (BURST back to back,
+        then `fps` a second). Those over it are skipped, by design — not drops."""
+        elapsed = math.inf if self._last_t is None else max(t - self._last_t, 0.0)
+        self._last_t = t
         self._allowance = min(BURST, self._allowance + elapsed * self.fps)
-        admitted = min(arrived, int(self._allowance))
-        self.skipped += arrived - admitted
-        if admitted == 0:
+        if self._allowance < 1.0:
+            self.skipped += 1
             return False
-        self._allowance -= admitted
-        self._missed += admitted - 1  # the cap let them through, but the taker never saw them
+        self._allowance -= 1.0
         return True
+
+    def _next_waiting(self):
+        with self._line_lock:
+            if not self._waiting:
+                return None
+            item = self._waiting.popleft()
+            self._waiting_bytes -= int(getattr(item[2], "nbytes", 0))
+            return item
+
+    def _forget_waiting(self) -> int:
+        with self._line_lock:
+            n = len(self._waiting)
+            self._waiting.clear()
+            self._waiting_bytes = 0
+            return n
 
     # --- the sender -----------------------------------------------------------------------------
     def _send_all(self) -> None:
@@ -221,29 +243,31 @@ class _Lane:
             sock.setblocking(False)
             self._queue(hello(self.sink), frame=False)
             self.state = "feeding"
-            self._taker.start()
-            if self._feed(sock, cv2):
-                self._flush(sock, cv2)
+            self._listen()
+            ending = self._feed(sock, cv2)
+            if ending is not None:
+                self._flush(sock, cv2, ending)
         finally:
-            self.stopping.set()  # the taker too, however this ended
+            self.stopping.set()
+            self._stop_listening()  # however this ended
             with contextlib.suppress(OSError):
                 sock.close()
 
-    def _feed(self, sock: socket.socket, cv2) -> bool:
-        """Encode and send until told to stop (True) or the sink is gone (False)."""
+    def _feed(self, sock: socket.socket, cv2) -> FeedState | None:
+        """Encode and send until told to stop ("stopped"), or the recording is ending ("ended":
+        the writer closed its side, so what is taken still goes in); None if the sink is gone."""
         while not self.stopping.is_set():
-            while self._waiting:
-                self._encode_and_queue(self._waiting.popleft(), cv2)
+            while (item := self._next_waiting()) is not None:
+                self._encode_and_queue(item, cv2)
             if not self._send(sock):
-                return False
+                return None
             readable, _, _ = select.select([sock], [sock] if self._pending else [], [], SEND_S)
             if readable and not _still_open(sock):
-                self._end("ended", "the recording ended")
-                return False
-        return True
+                return "ended"
+        return "stopped"
 
-    def _encode_and_queue(self, frame, cv2) -> None:
-        image = frame.image
+    def _encode_and_queue(self, item, cv2) -> None:
+        seq, t, image = item
         try:
             bgr = cv2.cvtColor(image, cv2.COLOR_RGB2BGR)
             ok, encoded = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, self.quality])
@@ -257,7 +281,7 @@ class _Lane:
             metadata = channel_metadata(self.spec, width, height, self.fps, self.quality)
             self._queue(camera_message(self.label, metadata), frame=False)
             self._announced = True
-        message = frame_message(self.label, float(frame.t), int(frame.seq), width, height, encoded.tobytes())
+        message = frame_message(self.label, t, seq, width, height, encoded.tobytes())
         if len(self._pending) + len(message) > self.max_pending:
             self._lost += 1  # the writer is behind: this picture, not the camera, gives way
             return
@@ -288,12 +312,15 @@ class _Lane:
             self.sent += 1
         return True
 
-    def _flush(self, sock: socket.socket, cv2) -> None:
-        """Stopping: what was taken, encoded and sent (up to FLUSH_S), then end of file."""
-        self._taker.join(JOIN_S)
+    def _flush(self, sock: socket.socket, cv2, state: FeedState) -> None:
+        """Stopping, or the recording ending: no more pictures taken; those taken are encoded
+        and sent (up to FLUSH_S; the writer reads them before it ends the file), then our side
+        of the connection is closed, which tells the writer this camera is done."""
+        self.stopping.set()
+        self._stop_listening()
         deadline = time.monotonic() + FLUSH_S
-        while self._waiting and time.monotonic() < deadline:
-            self._encode_and_queue(self._waiting.popleft(), cv2)
+        while time.monotonic() < deadline and (item := self._next_waiting()) is not None:
+            self._encode_and_queue(item, cv2)
         while self._pending and time.monotonic() < deadline:
             if not self._send(sock):
                 return
@@ -301,19 +328,18 @@ class _Lane:
                 select.select([], [sock], [], min(max(deadline - time.monotonic(), 0.0), 0.05))
         with contextlib.suppress(OSError):
             sock.shutdown(socket.SHUT_WR)  # the writer reads its end of file: nothing more comes
-        unsent = len(self._frame_ends) + len(self._waiting)
+        unsent = len(self._frame_ends) + self._forget_waiting()
         self._lost += unsent
         self._frame_ends.clear()
-        self._waiting.clear()
-        self.state, self.message = "stopped", (f"{unsent} pictures were still unsent" if unsent else None)
+        why = "the recording ended" if state == "ended" else None
+        self.state = state
+        self.message = f"{unsent} pictures were still unsent" + (f" ({why})" if why else "") if unsent else why
 
     def _end(self, state: FeedState, why: str) -> None:
         self.stopping.set()
-        if self._taker.is_alive():
-            self._taker.join(JOIN_S)
-        self._lost += len(self._frame_ends) + len(self._waiting)  # taken, never reached the recording
+        self._stop_listening()
+        self._lost += len(self._frame_ends) + self._forget_waiting()  # taken, never reached the recording
         self._frame_ends.clear()
-        self._waiting.clear()
         self._pending.clear()
         self.state, self.message = state, why
 

@@ -8,7 +8,10 @@ specs, says which opened (or why not), and, once the recording's sink is known, 
 CameraFeed (camera_feed.py) that sends their pictures straight to the recording's writer process
 (camera_sink.py). Nothing of a picture passes through the pipeline's process.
 
-It stops when told (`stop()`: the feed sends what it has encoded, then the cameras close), and
+Like the writer, it runs above ordinary priority (process_priority.py): under load a camera
+whose capture thread is not run misses pictures no feed can get back.
+
+It stops when told (`stop()`: the feed sends what it has taken, then the cameras close), and
 when its parent dies, however it dies: its command pipe then reads end of file.
 
 The recording layer opens no device itself: `opener(spec) -> camera` is handed in by whoever
@@ -26,6 +29,7 @@ from dataclasses import dataclass
 
 from telesim_gui.core.recording.camera_feed import CameraFeed, CameraFeedStatus
 from telesim_gui.core.recording.camera_sink import CameraSink
+from telesim_gui.core.recording.process_priority import raise_priority
 from telesim_gui.core.recording.writer_process import follow_the_parent
 from telesim_gui.core.recording.writer_start import children_allowed
 
@@ -133,6 +137,7 @@ class CameraProcess:
 # --- the child ----------------------------------------------------------------------------------
 def main(control, status, cameras: dict, opener, fps: float, quality: int) -> None:
     follow_the_parent()  # a Ctrl+C for `run` stops it through `run`, which stops the feed first
+    raise_priority()  # as the writer's, before the cameras' threads start: they inherit it
     opened, problems = _open_all(cameras, opener)
     feed = None
     try:

@@ -16,6 +16,12 @@ header (two little-endian uint32: the JSON's length, the data's length), a JSON 
 
 `t` is the capturing process's time.monotonic() at the capture; the writer turns it into session
 time with the recording's t0 (the monotonic time of session t = 0).
+
+The end: a feeder that is done closes its side (end of file). When the recording ends first, the
+writer closes its own side of every connection (`finish()`): the feeder reads that end of file,
+sends the pictures it has already taken and closes its side, and the writer reads each
+connection to its end (up to a bound) before the file is ended — so a Stop while the cameras run
+loses none of the pictures on their way.
 """
 
 from __future__ import annotations
@@ -25,8 +31,10 @@ import hmac
 import json
 import math
 import secrets
+import select
 import socket
 import struct
+import time
 from dataclasses import dataclass
 
 from telesim_gui.core.recording.camera_channel import CameraImage, label_problem
@@ -127,6 +135,27 @@ class SinkServer:
                 messages += arrived
                 if not more:
                     break
+        return messages
+
+    def finish(self, timeout: float) -> list:
+        """The recording ends: no new feeder, each connected one told (our side closed), and what
+        they still send read until each has closed its side or `timeout` has passed."""
+        with contextlib.suppress(OSError):
+            self._listener.close()
+        for sock in list(self._connections):
+            with contextlib.suppress(OSError):
+                sock.shutdown(socket.SHUT_WR)
+        messages = self.drain()
+        deadline = time.monotonic() + timeout
+        while self._connections and (left := deadline - time.monotonic()) > 0:
+            try:
+                ready, _, _ = select.select(list(self._connections), [], [], left)
+            except (OSError, ValueError):
+                break
+            for sock in ready:
+                connection = self._connections.get(sock)
+                if connection is not None:
+                    messages += self._receive(connection)[0]
         return messages
 
     def _receive(self, connection: _Connection) -> tuple[list, bool]:

@@ -161,6 +161,11 @@ class RecorderProcess(RecorderFigures):
         self._local_error = self._local_error or why
         self._pending.clear()
 
+    @property
+    def writer_priority(self) -> str:
+        """How the writer process is scheduled, for people ("nice -10"; process_priority.py)."""
+        return self._sink.priority if self._sink is not None else ""
+
     # --- cameras -----------------------------------------------------------------------------
     @property
     def camera_sink(self) -> CameraSink | None:
@@ -179,7 +184,8 @@ class RecorderProcess(RecorderFigures):
                 self._writer.commands.send(SetClock(t0_monotonic))
 
     # --- status ------------------------------------------------------------------------------
-    def _read_status(self) -> None:
+    def _read_status(self) -> bool:
+        """The counts the writer sent; False once its status pipe has ended (the writer is gone)."""
         status = self._writer.status
         try:
             while status.poll():
@@ -189,6 +195,8 @@ class RecorderProcess(RecorderFigures):
         except (EOFError, OSError):
             if not self._child.final and not self._closed:
                 self._writer_lost("the recording's writer process stopped")
+            return False
+        return True
 
     @property
     def error(self) -> str | None:
@@ -252,7 +260,8 @@ class RecorderProcess(RecorderFigures):
                     break
                 continue
             with self._count_lock:
-                self._read_status()
+                if not self._read_status():
+                    break  # its pipe ended: no final counts will come (a pipe at its end polls ready)
         with self._count_lock:
             self._read_status()
             if not self._child.final:

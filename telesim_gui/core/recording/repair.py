@@ -9,12 +9,19 @@ writes them again, in the same order, with a fresh summary: chunk indexes, stati
 schemas and channels. The new file is written beside the old one and replaces it only once it is
 whole on disk, so an interrupted repair loses nothing. A file that already has its summary is
 left alone, and one another process is still recording is refused (it holds the file's lock).
+
+The repaired file gets the replay index a closed recording carries (replay_index.py), built from
+the messages kept as replay's own reading of an index-less file builds it (timeline.py), so it
+opens at once next time instead of being read message by message. A message that cannot be
+decoded leaves the file without an index (replay then reads it the slow way), never unrepaired.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +33,13 @@ from mcap.writer import Writer
 from telesim_gui.core.recording.durable import RecordingBusy, lock_exclusive
 from telesim_gui.core.recording.reader import CUT, RecordingUnreadable
 from telesim_gui.core.recording.recorder import CHUNK_BYTES, compression_type
+from telesim_gui.core.recording.replay_index import (
+    INDEX_MEDIA_TYPE,
+    INDEX_NAME,
+    ReplayTables,
+    camera_label,
+    to_bytes,
+)
 
 
 @dataclass(frozen=True)
@@ -37,14 +51,16 @@ class RepairResult:
     last_s: float = 0.0
     dropped_bytes: int = 0  # the unreadable tail
     skipped_chunks: int = 0  # damaged chunks before it
+    indexed: bool = False  # the replay index is attached
 
     def line(self) -> str:
         if not self.repaired:
             return f"{self.path}: complete (it has its summary); nothing to repair"
         skipped = f", {self.skipped_chunks} damaged chunk(s) skipped" if self.skipped_chunks else ""
         tail = f", the unreadable last {self.dropped_bytes} bytes dropped" if self.dropped_bytes else ""
+        index = " and its replay index" if self.indexed else " (no replay index: nothing to replay in it)"
         return (f"{self.path}: repaired: {self.messages} messages from {self.first_s:.2f} s to "
-                f"{self.last_s:.2f} s, with a fresh summary{skipped}{tail}")
+                f"{self.last_s:.2f} s, with a fresh summary{index}{skipped}{tail}")
 
 
 def has_summary(path: Path | str) -> bool:
@@ -110,6 +126,7 @@ def _rewrite(fh, size: int, temporary: Path) -> tuple:
             copier.take(writer, record)
         if writer is None:
             writer = _start(dest, Header(profile="", library=""))
+        copier.attach_index(writer)
         writer.finish()
         dest.flush()
         os.fsync(dest.fileno())
@@ -132,6 +149,9 @@ class _Copier:
         self.messages = self.skipped = 0
         self.first_ns = self.last_ns = None
         self.start_ns = 0
+        self.topics: dict[int, str] = {}  # old channel id -> topic
+        self.index = _IndexFeed()
+        self.indexed = False
 
     def take(self, writer: Writer, record) -> None:
         if isinstance(record, Chunk):
@@ -147,24 +167,69 @@ class _Copier:
         elif isinstance(record, Channel) and record.id not in self.channels:
             self.channels[record.id] = writer.register_channel(
                 record.topic, record.message_encoding, self.schemas.get(record.schema_id, 0), record.metadata)
+            self.topics[record.id] = record.topic
         elif isinstance(record, Message) and record.channel_id in self.channels:
             writer.add_message(self.channels[record.channel_id], record.log_time, record.data,
                                record.publish_time, record.sequence)
             self.messages += 1
             self.first_ns = record.log_time if self.first_ns is None else min(self.first_ns, record.log_time)
             self.last_ns = record.log_time if self.last_ns is None else max(self.last_ns, record.log_time)
+            self.index.take(self.topics[record.channel_id], record, self.start_ns)
         elif isinstance(record, Metadata):
             writer.add_metadata(record.name, record.metadata)
             if record.name == "recording":
                 with contextlib.suppress(ValueError):
                     self.start_ns = int(record.metadata.get("start_ns", 0))
-        elif isinstance(record, Attachment):
+        elif isinstance(record, Attachment) and record.name != INDEX_NAME:  # a fresh one is attached
             writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
+
+    def attach_index(self, writer: Writer) -> None:
+        blob = self.index.finish()
+        if blob is not None:
+            writer.flush()  # the last chunk first: the index follows every message it indexes
+            now = time.time_ns()
+            writer.add_attachment(now, now, INDEX_NAME, INDEX_MEDIA_TYPE, blob)
+            self.indexed = True
 
     def result(self, dropped_bytes: int) -> tuple:
         first = 0.0 if self.first_ns is None else (self.first_ns - self.start_ns) / 1e9
         last = 0.0 if self.last_ns is None else (self.last_ns - self.start_ns) / 1e9
-        return self.messages, first, last, dropped_bytes, self.skipped
+        return self.messages, first, last, dropped_bytes, self.skipped, self.indexed
+
+
+class _IndexFeed:
+    """The messages kept, decoded into the replay index's tables as replay reads an index-less
+    file (timeline.py); given up at the first message that does not decode."""
+
+    def __init__(self) -> None:
+        from telesim_gui.core.recording.timeline import _scan_takes  # timeline imports this module
+
+        self.tables: ReplayTables | None = ReplayTables()
+        self.takes = _scan_takes(self.tables)
+
+    def take(self, topic: str, message: Message, start_ns: int) -> None:
+        if self.tables is None:
+            return
+        if camera_label(topic) is not None:
+            self.tables.frame(topic, message.log_time - start_ns)
+            return
+        take = self.takes.get(topic)
+        if take is None:
+            return
+        from telesim_gui.core.recording.channels import CHANNELS
+        from telesim_gui.core.recording.reader import Recorded
+
+        t = (message.log_time - start_ns) / 1e9
+        try:
+            take(Recorded(topic, t, message.sequence, CHANNELS[topic].decode(json.loads(message.data), t)))
+        except Exception:  # noqa: BLE001 - an undecodable message: no index, the file still mended
+            self.tables = None
+
+    def finish(self) -> bytes | None:
+        if self.tables is None:
+            return None
+        data = self.tables.finish()
+        return to_bytes(data) if len(data.arrays["command_t"]) else None
 
 
 def mend_for_replay(path: Path | str) -> str | None:

@@ -16,7 +16,12 @@ any number of camera feeds connect to it. The pump waits on the data pipe, the c
 those sockets at once. A picture carries its capture time (monotonic); the session's clock —
 the monotonic time of session t = 0 — comes with `Open` or later in a `SetClock` (`run` knows
 it only once its loop has started); pictures that come before it are held (up to HOLD_BYTES),
-and a picture taken before the session began is no part of it and is not recorded.
+and a picture taken before the session began is no part of it and is not recorded. At the end
+the feeds still connected are told and read to their end (up to FEEDS_END_S): what they had
+taken is in the file (camera_sink.py).
+
+The process runs above ordinary priority (process_priority.py): at ordinary priority, beside a
+loaded machine's busy processes, it fell a minute behind a 500 Hz session with two cameras.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ HEADER = struct.Struct("<I")
 STATUS_S = 0.25  # how often the counts go back to the parent while recording
 READ_BYTES = 1 << 20
 HOLD_BYTES = 32 << 20  # camera pictures that came before the session's clock, at most
+FEEDS_END_S = 4.0  # for the feeds' last pictures at the end: above a feed's own FLUSH_S (2 s)
 
 
 @dataclass(frozen=True)
@@ -57,6 +63,7 @@ class Opened:
     camera_host: str | None = None  # where camera feeds connect (camera_sink.py); None: nowhere
     camera_port: int = 0
     camera_token: str = ""
+    priority: str = ""  # the writer's scheduling, for people (process_priority.py)
 
 
 @dataclass(frozen=True)
@@ -83,6 +90,9 @@ def main(commands, data, status) -> None:
     """The child's entry point (spawned): commands and status are Connections, data the read
     end of a raw pipe (a Connection whose descriptor is read directly)."""
     follow_the_parent()
+    from telesim_gui.core.recording.process_priority import raise_priority
+
+    priority = raise_priority()  # before any thread starts: they inherit it
     try:
         request = commands.recv()
     except (EOFError, OSError):
@@ -90,7 +100,7 @@ def main(commands, data, status) -> None:
     if not isinstance(request, Open):
         return
     server = _sink_server()
-    recorder = _open(request, status, server)
+    recorder = _open(request, status, server, priority)
     if recorder is None:
         if server is not None:
             server.close()
@@ -100,8 +110,8 @@ def main(commands, data, status) -> None:
         _pump(data.fileno(), commands, server, cameras, status)
     finally:
         _last_commands(commands, cameras)  # a clock sent just before the end frame still counts
-        if server is not None:  # what a feed stopped before the end still had on its way
-            cameras.take(server.drain())
+        if server is not None:  # what the feeds still have on their way, then no more
+            cameras.take(server.finish(FEEDS_END_S))
             server.close()
         cameras.end()
         recorder.close()
@@ -127,7 +137,7 @@ def _sink_server():
         return None
 
 
-def _open(request: Open, status, server):
+def _open(request: Open, status, server, priority: str = ""):
     from telesim_gui.core.recording.durable import RecordingBusy
     from telesim_gui.core.recording.recorder import SessionRecorder
 
@@ -140,9 +150,9 @@ def _open(request: Open, status, server):
         status.send(OpenFailed("os", exc.errno, exc.strerror or str(exc), request.path))
         return None
     if server is None:
-        status.send(Opened(recorder.start_ns))
+        status.send(Opened(recorder.start_ns, priority=priority))
     else:
-        status.send(Opened(recorder.start_ns, server.host, server.port, server.token))
+        status.send(Opened(recorder.start_ns, server.host, server.port, server.token, priority))
     return recorder
 
 

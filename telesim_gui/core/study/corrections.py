@@ -52,6 +52,8 @@ def correct_event(journal: StudyJournal, event_id: int, *, event: str | None = N
     why = _checked_request(event_id, event, t_s, cube, tower_index, withdraw, reason)
     with journal.transaction():
         old, run = _correctable(journal, event_id)
+        if cube:
+            _check_cube(cube, old)
         values = _corrected(old, run, event, t_s, cube, tower_index, withdraw)
         return journal.record_correction(event_id, **values, reason=why, wall_time=wall_time)
 
@@ -83,6 +85,29 @@ def _checked_request(event_id, event, t_s, cube, tower_index, withdraw, reason) 
                                     or tower_index < 1):
         raise ValueError(f"the tower must be a whole number from 1 (got {tower_index!r})")
     return why
+
+
+def task_cubes(robot: str) -> tuple[str, ...] | None:
+    """The cube names of the task layout of the robot profile `robot` (a phase's robot: a name
+    or a file), or None where that profile cannot be read here (moved, edited since)."""
+    from telesim_gui.core.config.loader import parse_profile
+    from telesim_gui.core.config.problems import ProfileInvalid
+    from telesim_gui.core.config.registry import resolve
+
+    try:
+        path, _, variant = resolve(robot)
+        return tuple(c.name for c in parse_profile(path, variant).task.cubes)
+    except (ProfileInvalid, OSError, ValueError):
+        return None
+
+
+def _check_cube(cube: str, old: StudyEvent) -> None:
+    """A cube of the event's task: the cubes of its phase's robot profile. Where that profile
+    cannot be read, the name's form (checked before) is all that can be said."""
+    cubes = task_cubes(old.robot) if old.robot else None
+    if cubes is not None and cube not in cubes:
+        raise ValueError(f"there is no cube {cube!r} in the task of {old.robot} (its cubes: "
+                         f"{', '.join(cubes)}); give one of them, or an empty cube for none")
 
 
 def _correctable(journal: StudyJournal, event_id: int) -> tuple[StudyEvent, PhaseRunRecord | None]:

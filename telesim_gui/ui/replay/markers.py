@@ -8,6 +8,10 @@ its correction as a tick of its own (a dot on top) at the time the correction sa
 recorded one moved by the change of its time in the phase; a withdrawn event ("did not happen")
 is struck with no tick beside it. The ticks share the slider's horizontal scale: `margin` is
 half the slider's handle, where its groove starts and ends.
+
+Ticks closer than TICK_GAP_PX on the strip (a pick and a tower a few ms apart, a correction
+beside its event) are stacked in lanes, one over the other, instead of drawn on top of each
+other; `legend_html()` names the colours (the timeline bar shows it under the slider).
 """
 
 from __future__ import annotations
@@ -27,10 +31,47 @@ PHASE_COLOUR = "#404040"  # phase_start, phase_end: the frame of the trial, not 
 STRUCK_ALPHA = 70
 STRIKE_COLOUR = "#202020"
 HIT_PX = 4  # how far from a tick a click or hover still means that tick
+TICK_GAP_PX = 6  # ticks nearer than this on the strip go in lanes one over the other
+MAX_LANES = 3  # past that, a tick shares the lane whose last tick is farthest from it
+STRIP_PX = 18
 
 
 def colour_of(kind: str) -> QColor:
     return QColor(COLOURS.get(kind, PHASE_COLOUR))
+
+
+def lanes_of(xs: list[float], gap: float = TICK_GAP_PX, max_lanes: int = MAX_LANES) -> list[int]:
+    """A lane for each tick at `xs` (in ascending order): the lowest whose last tick is at least
+    `gap` to the left; with every lane that close, the one whose last tick is farthest."""
+    last: list[float] = []
+    lanes = []
+    for x in xs:
+        lane = next((i for i, seen in enumerate(last) if x - seen >= gap), None)
+        if lane is None:
+            if len(last) < max_lanes:
+                lane = len(last)
+                last.append(x)
+            else:
+                lane = min(range(len(last)), key=lambda i: last[i])
+        last[lane] = x
+        lanes.append(lane)
+    return lanes
+
+
+def legend_html(markers: list[Marker]) -> str:
+    """What the tick colours mean, for the kinds this recording has (rich text, one line)."""
+    kinds = list(dict.fromkeys(m.kind for m in markers))
+    if not kinds:
+        return ""
+    shown = [k for k in COLOURS if k in kinds]
+    if any(k not in COLOURS for k in kinds):
+        shown.append("phase")
+
+    def swatch(kind: str) -> str:
+        colour = COLOURS.get(kind, PHASE_COLOUR)
+        return f"<span style='color:{colour}'>&#9646;</span>&nbsp;{kind}"
+
+    return "&nbsp;&nbsp;".join([*map(swatch, shown), "<s>struck</s>: corrected", "&bull; on top: a correction"])
 
 
 @dataclass(frozen=True)
@@ -106,7 +147,7 @@ class EventMarkers(QWidget):
         self.start, self.end = start, end
         self.margin = 0
         self.can_correct = False  # the window says whether this recording's events can be corrected
-        self.setFixedHeight(16)
+        self.setFixedHeight(STRIP_PX)
         self.setMouseTracking(True)
         self.setToolTip("")  # tooltips are per tick, see mouseMoveEvent
 
@@ -128,39 +169,54 @@ class EventMarkers(QWidget):
         usable = max(self.width() - 2 * self.margin, 1)
         return self.start + min(max((x - self.margin) / usable, 0.0), 1.0) * (self.end - self.start)
 
-    def tick_at(self, x: float) -> Tick | None:
-        """The nearest tick within HIT_PX of x, or None."""
-        best = min(self.ticks, key=lambda k: abs(self.x_of(k.marker.t) - x), default=None)
-        return best if best is not None and abs(self.x_of(best.marker.t) - x) <= HIT_PX else None
+    def placed(self) -> list[tuple[Tick, float, int]]:
+        """Each tick with its x on the strip and its lane (0 at the top), at the strip's width now."""
+        xs = [self.x_of(k.marker.t) for k in self.ticks]  # the ticks are in time order
+        return list(zip(self.ticks, xs, lanes_of(xs), strict=True))
 
-    def marker_at(self, x: float) -> Marker | None:
-        tick = self.tick_at(x)
+    def lane_count(self) -> int:
+        return max((lane for _, _, lane in self.placed()), default=0) + 1
+
+    def tick_at(self, x: float, y: float | None = None) -> Tick | None:
+        """The tick within HIT_PX of x (in the lane under y, if given and one is there), nearest
+        first; or None."""
+        near = [(abs(tx - x), lane, tick) for tick, tx, lane in self.placed() if abs(tx - x) <= HIT_PX]
+        if y is not None and near:
+            lane_h = self.height() / self.lane_count()
+            in_lane = [n for n in near if n[1] == min(int(y // lane_h), self.lane_count() - 1)]
+            near = in_lane or near
+        return min(near, key=lambda n: n[0])[2] if near else None
+
+    def marker_at(self, x: float, y: float | None = None) -> Marker | None:
+        tick = self.tick_at(x, y)
         return None if tick is None else tick.marker
 
     def paintEvent(self, _event) -> None:
         painter = QPainter(self)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        h = self.height()
-        for tick in self.ticks:
+        placed = self.placed()
+        lane_h = self.height() / (max((lane for _, _, lane in placed), default=0) + 1)
+        for tick, x, lane in placed:
+            top, bottom = lane * lane_h + 1, (lane + 1) * lane_h - 1
             colour = colour_of(tick.marker.kind)
             if tick.struck:
                 colour.setAlpha(STRUCK_ALPHA)
             pen = QPen(colour)
             pen.setWidth(3)
             painter.setPen(pen)
-            x = self.x_of(tick.marker.t)
-            painter.drawLine(QPointF(x, 2), QPointF(x, h - 2))
+            painter.drawLine(QPointF(x, top + 1), QPointF(x, bottom - 1))
             if tick.struck:
                 painter.setPen(QPen(QColor(STRIKE_COLOUR), 1.5))
-                painter.drawLine(QPointF(x - 4, h - 3), QPointF(x + 4, 3))
+                painter.drawLine(QPointF(x - 4, bottom - 1), QPointF(x + 4, top + 1))
             elif tick.correction_of is not None:
                 painter.setPen(Qt.PenStyle.NoPen)
                 painter.setBrush(colour_of(tick.marker.kind))
-                painter.drawEllipse(QPointF(x, 3), 3, 3)
+                radius = min(3.0, lane_h / 3)
+                painter.drawEllipse(QPointF(x, top + radius), radius, radius)
         painter.end()
 
     def mouseMoveEvent(self, event) -> None:
-        tick = self.tick_at(event.position().x())
+        tick = self.tick_at(event.position().x(), event.position().y())
         if tick is None:
             QToolTip.hideText()
         else:
@@ -169,7 +225,7 @@ class EventMarkers(QWidget):
     def mousePressEvent(self, event) -> None:
         """A tick asks to see its event; anywhere else on the strip seeks to the time under it."""
         x = event.position().x()
-        tick = self.tick_at(x)
+        tick = self.tick_at(x, event.position().y())
         if event.button() == Qt.MouseButton.LeftButton:
             if tick is not None:
                 self.event_clicked.emit(tick.marker)

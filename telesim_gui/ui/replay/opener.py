@@ -10,6 +10,7 @@ import threading
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
 from telesim_gui.ui.replay.app import ReplayUnavailable, load_replay
+from telesim_gui.ui.replay.elided_label import elided
 from telesim_gui.ui.replay.window import ReplayWindow
 
 POLL_MS = 100
@@ -37,7 +38,7 @@ class ReplayOpener(QObject):
                 result["error"] = f"{path}: cannot be replayed ({type(exc).__name__}: {exc})"
 
         self.loading.append(path)
-        self.window.statusBar().showMessage(f"Loading {path}…")
+        self.window.statusBar().showMessage(f"Loading {self._short(path)}…")
         worker = threading.Thread(target=load, name="load-recording", daemon=True)
         worker.start()
 
@@ -56,10 +57,15 @@ class ReplayOpener(QObject):
             replay.destroyed.connect(lambda *_: self._forget(replay))
             self.windows.append(replay)
             replay.show()
-            self.window.statusBar().showMessage(timeline.warning or f"Replaying {path}", 8000)
+            self.window.statusBar().showMessage(timeline.warning or f"Replaying {self._short(path)}", 8000)
             self.opened.emit(replay)
 
         QTimer.singleShot(POLL_MS, check)
+
+    def _short(self, path: str) -> str:
+        """A long path cut in the middle (its file name kept) to half the status bar."""
+        bar = self.window.statusBar()
+        return elided(str(path), bar, max(bar.width() // 2, 200))
 
     def _forget(self, replay) -> None:
         if replay in self.windows:

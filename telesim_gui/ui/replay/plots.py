@@ -2,7 +2,9 @@
 
 What a recording holds, not what the live plots show: latency is not recorded (the pose's send
 time is the tracker's clock), so the replay plots the commanded joints, the gripper as commanded
-and as reported, and the pipeline's cycle time. A cursor line marks now; the data are re-cut
+and as reported, and the pipeline's cycle time. Units are picked so the numbers read as they are
+(joints in degrees, the TCP error in mm, the cycle in ms), and no axis rescales itself: pyqtgraph
+would write "(x0.001)" beside flat or small data. A cursor line marks now; the data are re-cut
 only when the playhead leaves the middle of the drawn window (a seek, or playing on), so
 playing costs a line move per frame, not a redraw.
 """
@@ -28,6 +30,8 @@ def _plot(title: str, unit: str) -> pg.PlotWidget:
     plot.setTitle(title)
     plot.setLabel("left", unit)
     plot.setLabel("bottom", "s")
+    for side in ("left", "bottom"):
+        plot.getAxis(side).enableAutoSIPrefix(False)  # the unit is in the label: no "(x0.001)"
     plot.showGrid(x=True, y=True, alpha=0.2)
     plot.setMouseEnabled(x=False, y=True)
     plot.hideButtons()
@@ -47,7 +51,7 @@ class ReplayPlots(QWidget):
         self.centre: float | None = None  # session time the drawn data are centred on
         layout = QHBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
-        self.plots = {"joints": _plot("Joints (commanded)", "rad"),
+        self.plots = {"joints": _plot("Joints (commanded)", "deg"),
                       "gripper": _plot("Gripper", "profile units"),
                       "cycle_ms": _plot("Cycle time", "ms")}
         if self.fk is not None:
@@ -96,7 +100,7 @@ class ReplayPlots(QWidget):
         traces = self.timeline.window(t - WINDOW_S, t + WINDOW_S, MAX_POINTS, fk=self.fk)
         ts, q = traces["joints"]
         for j, joint in enumerate(self.timeline.joint_names):
-            self.curves[f"joint:{joint}"].setData(ts - self.start, q[:, j])
+            self.curves[f"joint:{joint}"].setData(ts - self.start, np.degrees(q[:, j]))
         for name in ("gripper", "gripper_reported", "cycle_ms", "tcp_error_mm"):
             if name not in traces:
                 continue

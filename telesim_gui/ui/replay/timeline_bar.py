@@ -3,7 +3,7 @@
 
 It only shows and asks: the window owns the Playback clock, moves this bar with `show_time`,
 and acts on `seek_requested`, `event_clicked`, `correct_requested`, `play_toggled` and
-`speed_changed`. The controls never take the
+`speed_changed`. Under the slider, a line names the ticks' colours. The controls never take the
 keyboard focus, so Space and the arrow keys stay the window's (play/pause, ±5 s).
 """
 
@@ -24,7 +24,7 @@ from PySide6.QtWidgets import (
 
 from telesim_gui.core.recording.playback import SPEEDS
 from telesim_gui.core.recording.timeline import ReplayTimeline
-from telesim_gui.ui.replay.markers import EventMarkers
+from telesim_gui.ui.replay.markers import EventMarkers, legend_html
 
 MS = 1000  # the slider counts milliseconds of session time from the start
 
@@ -97,11 +97,19 @@ class TimelineBar(QWidget):
         self.markers.seek_requested.connect(self.seek_requested.emit)
         self.markers.event_clicked.connect(self.event_clicked.emit)
         self.markers.correct_requested.connect(self.correct_requested.emit)
+        self.legend = QLabel(legend_html(timeline.markers))
+        self.legend.setObjectName("tick-legend")
+        self.legend.setTextFormat(Qt.TextFormat.RichText)
+        font = self.legend.font()
+        font.setPointSizeF(max(font.pointSizeF() * 0.85, 7.0))
+        self.legend.setFont(font)
+        self.legend.setVisible(bool(timeline.markers))
 
         track = QVBoxLayout()
         track.setSpacing(0)
         track.addWidget(self.markers)
         track.addWidget(self.slider)
+        track.addWidget(self.legend)
         row = QHBoxLayout(self)
         row.setContentsMargins(6, 2, 6, 2)
         row.addWidget(self.play_button)

@@ -30,6 +30,7 @@ from telesim_gui.render import camera
 from telesim_gui.render.process import RendererProcess
 from telesim_gui.ui import window_geometry
 from telesim_gui.ui.replay.camera_tiles import CameraTiles
+from telesim_gui.ui.replay.elided_label import ElidedLabel
 from telesim_gui.ui.replay.event_corrections import EventCorrections
 from telesim_gui.ui.replay.plots import ReplayPlots
 from telesim_gui.ui.replay.timeline_bar import TimelineBar
@@ -124,10 +125,15 @@ class ReplayWindow(QMainWindow):
         self.hold_label.setObjectName("hold-label")
         self.event_label = QLabel()
         self.event_label.setObjectName("event-label")
+        # The file (or what it lacks), cut in the middle to the room left, whole in the tooltip.
+        path = str(self.timeline.path)
+        warning = self.timeline.warning
+        self.path_label = ElidedLabel()
+        self.path_label.setObjectName("path-label")
+        self.path_label.set_full_text(warning or path, f"{path}\n{warning}" if warning else path)
+        self.statusBar().addWidget(self.path_label, 1)
         self.statusBar().addPermanentWidget(self.hold_label)
         self.statusBar().addPermanentWidget(self.event_label)
-        if self.timeline.warning:
-            self.statusBar().showMessage(self.timeline.warning)
 
     def _connect_transport(self) -> None:
         """The timeline bar's buttons and the keys: Space, ←/→, Home/End."""

@@ -1,8 +1,12 @@
 """The base every camera is built on, on the driver model of the pose sources and grippers.
 
 A camera captures on a thread of its own (a DeviceThread) and keeps only its newest frame, so
-whoever shows or records the picture asks `latest()` and never waits, and the capture never
-waits for them. `status()` says the state, frames captured, the rate measured, the frames
+whoever shows the picture asks `latest()` and never waits, and the capture never waits for them.
+Whoever must have every picture (a recording's feed, core/recording/camera_feed.py) adds a
+frame listener instead: `listener(seq, t, image)` is called on the capture thread with each
+frame as it is captured, so a picture cannot be replaced before it is seen however late the
+reader's own thread is run. A listener must only queue it (microseconds): the capture waits for
+it. One that raises is counted (status().counts["listener errors"]), never stops the capture. `status()` says the state, frames captured, the rate measured, the frames
 dropped (replaced before anyone took them) and why it fails.
 
 connect() opens the device at once, so a camera that is not there fails with one message
@@ -35,6 +39,8 @@ RETRY_S = 0.5  # between attempts to reopen a lost camera
 # timeout is seconds); the thread then ends by itself, and its connection is already over.
 JOIN_S = 1.0
 
+FrameListener = Callable[[int, float, np.ndarray], None]  # (seq, monotonic capture time, RGB image)
+
 
 class Camera(Driver, abc.ABC):
     """One camera. A subclass declares its spec (SCHEME, PARAMS) and implements `_open()`."""
@@ -50,6 +56,7 @@ class Camera(Driver, abc.ABC):
         self._connection = 0  # which connect() the running thread belongs to; 0: none
         self._opened = 0  # the last connection number handed out
         self._worker: DeviceThread | None = None
+        self._listeners: tuple[FrameListener, ...] = ()
 
     @property
     def simulated(self) -> bool:
@@ -110,6 +117,16 @@ class Camera(Driver, abc.ABC):
         with self._lock:
             return self._slot.take()
 
+    def add_frame_listener(self, listener: FrameListener) -> None:
+        """Call `listener(seq, t, image)` on the capture thread for every frame from now on."""
+        with self._lock:
+            self._listeners = (*self._listeners, listener)
+
+    def remove_frame_listener(self, listener: FrameListener) -> None:
+        """No more calls to `listener` once this returns (one under way may still finish)."""
+        with self._lock:
+            self._listeners = tuple(f for f in self._listeners if f is not listener)
+
     def status(self) -> CameraStatus:
         with self._lock:
             newest = self._slot.newest
@@ -158,8 +175,14 @@ class Camera(Driver, abc.ABC):
         with self._lock:
             if connection != self._connection:
                 return
-            self._slot.put(image, t)
+            frame = self._slot.put(image, t)
             self._rate.record(t)
+            listeners = self._listeners
+        for listener in listeners:  # outside the lock: a listener may ask latest() or status()
+            try:
+                listener(frame.seq, t, frame.image)
+            except Exception:  # noqa: BLE001 - a listener's fault must not end the capture
+                self._count("listener errors")
 
     def _lose(self, connection: int, reason: str) -> None:
         with self._lock:
