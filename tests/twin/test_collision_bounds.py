@@ -88,3 +88,41 @@ def test_a_cycle_asks_only_a_few_distances_while_the_arm_moves(model):
     # Distances measured together must not all fall due together (the old behaviour: every
     # item at once, every ~100 cycles).
     assert steady.max() < len(model.items) / 4, f"{steady.max()} of {len(model.items)} distances in one cycle"
+
+
+def test_a_plane_without_a_slow_band_is_asked_before_a_link_is_inside_its_margin(model, monkeypatch):
+    """A distance not asked is known to be more than its recheck distance; for a plane that was its
+    slow band, so a band of 0 let a link come within the plane's margin unasked (and be passed as
+    safe). Checked without the refreshes, which only spread the load and guarantee nothing."""
+    from telesim_gui.core.config.safety import SafetyPlane
+    from telesim_gui.core.twin import collision
+
+    monkeypatch.setattr(collision, "REFRESH_PER_CYCLE", 0)
+    kin = model.kin
+    tcp = kin.tcp_pose(kin.home)[0]
+    plane = SafetyPlane(name="low shelf", point=[0.0, 0.0, float(tcp[2]) - 0.04], normal=[0.0, 0.0, 1.0],
+                        slow_band=0.0)
+    before = model.world.profile.safety.planes
+    model.set_planes([plane])
+    try:
+        model.invalidate()
+        plane_items = [i for i, it in enumerate(model.items) if it[5] is not None]
+        # Down through the plane, 0.2 mm of TCP a check: the hand sinks towards it.
+        target = tcp - np.array([0.0, 0.0, 0.08])
+        q, inside = kin.home.copy(), 0
+        for _ in range(400):
+            verdict = model.check(q)
+            truth = min(min((pt[8] for pt in p.getClosestPoints(model.robot, model.items[i][1], 1.0, model.items[i][0], -1,
+                                                                physicsClientId=model.cid)), default=1.0)
+                        for i in plane_items)  # (where check() left the arm: at q)
+            if truth < collision.PLANE_MARGIN:
+                inside += 1
+                assert not verdict.safe, f"passed as safe {truth * 1000:.2f} mm from a plane"
+            if not verdict.safe and truth < 0:
+                break
+            q = kin.solve(tcp + (target - tcp) * min(1.0, (_ + 1) / 400), kin.tcp_pose(kin.home)[1], seed=q,
+                          iterations=20).q
+        assert inside, "the path never came within the plane's margin: the test tested nothing"
+    finally:
+        model.set_planes(before)
+        model.invalidate()

@@ -14,6 +14,7 @@ import numpy as np
 
 from telesim_gui.core.motion.fastmath import clip
 from telesim_gui.core.twin.kinematics import ArmKinematics
+from telesim_gui.core.twin.small_linalg import eigh
 from telesim_gui.core.twin.transforms import _rotation_error
 
 ROTATION_WEIGHT = 0.5  # m per rad in the task error
@@ -34,10 +35,20 @@ class IkTracker:
         self.singular_damping = singular_damping
         self.c_slow, self.c_stop = condition_slow, condition_stop
         self.k_null = nullspace_gain
-        self.joint_step_cap = None if joint_step_cap is None else np.asarray(joint_step_cap, float)
+        self.joint_step_cap = joint_step_cap
         self.position_error = 0.0
         self.angle_error = 0.0
         self.condition = 1.0
+
+    @property
+    def joint_step_cap(self) -> np.ndarray | None:
+        return self._cap_array
+
+    @joint_step_cap.setter
+    def joint_step_cap(self, cap) -> None:
+        # (Set again when the limits change live.) Kept as floats too, for the per-cycle check.
+        self._cap_array = None if cap is None else np.asarray(cap, float)
+        self._caps = None if cap is None else self._cap_array.tolist()
 
     def track(self, q_seed, position, orientation) -> np.ndarray:
         # Scalars stay Python floats and small vectors are built once: numpy's per-call cost
@@ -53,7 +64,7 @@ class IkTracker:
             # The singular values of J are the square roots of J·Jᵀ's eigenvalues, and J·Jᵀ (6×6)
             # is needed anyway: half the cost of an SVD of J. Its eigenvectors V also give the
             # damped inverse, (J·Jᵀ + λ²)⁻¹ = V·diag(1/(σ² + λ²))·Vᵀ, without a second solve.
-            ev, V = np.linalg.eigh(J @ J.T)
+            ev, V = eigh(J @ J.T)
             top, bottom = float(ev[-1]), float(ev[0])
             self.condition = math.sqrt(max(top, 0.0) / max(bottom, 1e-24))
             ramp = min(max((self.condition - self.c_slow) / (self.c_stop - self.c_slow), 0.0), 1.0)
@@ -61,8 +72,8 @@ class IkTracker:
             pull = self.k_null * (self.kin.home - q)
             # J⁺·e + (I − J⁺J)·pull = J⁺·(e − J·pull) + pull, without the n×n matrix
             dq = J.T @ (V @ ((V.T @ (e - J @ pull)) / (ev + lam2))) + pull
-            if self.joint_step_cap is not None:
-                worst = float((np.abs(dq) / self.joint_step_cap).max())
+            if self._caps is not None:
+                worst = _worst_ratio(dq.tolist(), self._caps)
                 if worst > 1.0:
                     dq /= worst  # shrink the whole step: the direction (and the task) is kept
             norm = math.sqrt(float(dq.dot(dq)))  # np.linalg.norm's own sum, without its checks
@@ -70,3 +81,15 @@ class IkTracker:
                 dq *= MAX_STEP / norm
             q = clip(q + dq, self.kin.lower, self.kin.upper)
         return q
+
+
+def _worst_ratio(dq: list[float], caps: list[float]) -> float:
+    """max(|dq| / caps) on floats, as numpy's max gives it: a NaN anywhere makes it NaN."""
+    worst = 0.0
+    for i, (d, cap) in enumerate(zip(dq, caps, strict=True)):
+        r = abs(d) / cap
+        if i == 0 or r > worst or r != r:
+            worst = r
+        if worst != worst:
+            break
+    return worst

@@ -63,10 +63,10 @@ class HandBodies:
 
     def follow(self, q, gripper_command: float) -> None:
         """Move every part to the pose the arm at `q` and the gripper at `gripper_command` give it."""
-        self.kin.set_arm(q)
-        self.kin.set_gripper(gripper_command)
-        states = p.getLinkStates(self.kin.robot, self.links, computeForwardKinematics=True,
-                                 physicsClientId=self.kin.cid)
+        # One reset for arm and gripper, whose forward kinematics leaves every link's frame as
+        # recomputing it would (tests/twin/test_fast_paths.py): read as it is.
+        self.kin.set_arm_and_gripper(q, gripper_command)
+        states = p.getLinkStates(self.kin.robot, self.links, physicsClientId=self.kin.cid)
         # getCollisionShapeData gives each shape in its link's inertial frame: states[0] and [1].
         # PyBullet's own transform maths: numpy on 3-vectors costs ~20 µs a part, this ~1 µs.
         frames = {link: (s[0], s[1]) for link, s in zip(self.links, states, strict=True)}

@@ -112,7 +112,10 @@ class CollisionModel:
         self.plane_items = [i for i, it in enumerate(self.items) if it[5] is not None]
         bands = {body: band for _, body, band in self.planes}  # by body: two planes may share a name
         self.plane_bands = {i: bands[self.items[i][1]] for i in self.plane_items}
-        self.recheck_within = np.array([self.plane_bands.get(i, it[3]) for i, it in enumerate(self.items)])
+        # Never less than the item's margin: a distance not asked is known to be more than this,
+        # and a plane with no slow band (0) must still be asked before a link is inside its margin.
+        self.recheck_within = np.array([max(self.plane_bands.get(i, it[3]), it[3]) for i, it in enumerate(self.items)])
+        self._recheck = self.recheck_within.tolist()
         self.band_of_item = np.array([self.plane_bands.get(i, 1.0) or 1.0 for i in range(len(self.items))])
         self.plane_mask = np.array([i in self.plane_bands and self.plane_bands[i] > 0 for i in range(len(self.items))],
                                    dtype=bool)
@@ -304,22 +307,23 @@ class CollisionModel:
         that far (levers × joint travel), so a cycle away from everything costs a few queries.
         """
         self._advance(q, gripper_command)
-        self.world.set_arm(q)
         if gripper_command is not None and gripper_command != self._gripper_set:
-            self.world.set_gripper(gripper_command)
+            self.world.set_arm_and_gripper(q, gripper_command)  # one reset, the same frames
             self._gripper_set = gripper_command
+        else:
+            self.world.set_arm(q)
         if not self.workspace.contains(self.kin.tcp_position().tolist()):
             return Verdict(False, "the TCP would leave the workspace box")
         travel = self.travel
         due = (self.due <= travel).nonzero()[0]
         for i in due.tolist():
-            unsafe = self._ask(i, travel[i])
+            unsafe = self._ask(i, float(travel[i]))
             if unsafe:
                 return unsafe
         spare = REFRESH_PER_CYCLE - len(due)
         if spare > 0 and len(self.items) > spare:
             for i in (self.due - travel).argpartition(spare)[:spare].tolist():
-                unsafe = self._ask(i, travel[i])
+                unsafe = self._ask(i, float(travel[i]))
                 if unsafe:
                     return unsafe
         return Verdict(True, "", self._plane_ratio(travel))
@@ -332,7 +336,7 @@ class CollisionModel:
         self.distance[i] = d
         # Ask again once the link could be inside the margin — for a plane, inside its slow
         # band, so the slow-down always works from a measured distance, never a guess.
-        self.due[i] = travel + max(d - self.recheck_within[i], 0.0)
+        self.due[i] = travel + max(d - self._recheck[i], 0.0)  # (floats: numpy's scalars cost 10×)
         if d < margin:
             self.due[i] = 0.0  # ask again next time: the command will change
             verb = "cross" if plane is not None else "touch"

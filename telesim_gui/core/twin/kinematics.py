@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesim_gui.core.twin.bullet import p
+from telesim_gui.core.twin.small_linalg import solve
 from telesim_gui.core.twin.transforms import (
     _rotation_error,
     quat_from_rpy,
@@ -175,7 +176,7 @@ class ArmKinematics:
             J, e, pos_err, ang_err = self._task(q, target, orientation, approach)
             if pos_err < tol and ang_err < 10 * tol:
                 return IkResult(q, pos_err, ang_err, it)
-            step = J.T @ np.linalg.solve(J @ J.T + damped, e)
+            step = J.T @ solve(J @ J.T + damped, e)  # np.linalg.solve's LAPACK call, direct
             norm = math.sqrt(float(step.dot(step)))  # np.linalg.norm's own sum, without its checks
             if norm > MAX_STEP:
                 step *= MAX_STEP / norm

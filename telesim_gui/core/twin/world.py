@@ -107,12 +107,24 @@ class TwinWorld:
 
     def set_gripper(self, command: float) -> None:
         """Command in the profile's units (T42: degrees per finger, 0 open … 115 closed)."""
+        if self.gripper_indices:
+            p.resetJointStatesMultiDof(self.robot, self.gripper_indices, self._gripper_values(command),
+                                       physicsClientId=self.cid)
+
+    def set_arm_and_gripper(self, q, command: float) -> None:
+        """set_arm(q) and set_gripper(command) in one reset: the same joint positions, so the
+        same link frames bit for bit (tests/twin/test_fast_paths.py), one forward kinematics."""
+        if len(q) != len(self.arm_indices):
+            raise ValueError(f"{len(q)} joint values for {len(self.arm_indices)} arm joints")
+        values = np.asarray(q, dtype=float).reshape(-1, 1).tolist() + self._gripper_values(command)
+        p.resetJointStatesMultiDof(self.robot, self.arm_indices + self.gripper_indices, values,
+                                   physicsClientId=self.cid)
+
+    def _gripper_values(self, command: float) -> list[list[float]]:
         g = self.profile.gripper
         span = g.command_max - g.command_min
         ratio = min(max((command - g.command_min) / span, 0.0), 1.0)
-        if self.gripper_indices:
-            values = [[gj.open + ratio * (gj.closed - gj.open)] for gj in g.joints]
-            p.resetJointStatesMultiDof(self.robot, self.gripper_indices, values, physicsClientId=self.cid)
+        return [[gj.open + ratio * (gj.closed - gj.open)] for gj in g.joints]
 
     def link_pose(self, link: str) -> tuple[np.ndarray, np.ndarray]:
         index = self.link_index[link]
