@@ -32,6 +32,7 @@ COMMANDS = {
     "autopilot": "study:autopilot",
     "analyze": "study:analyze",
     "synthetic-study": "synthetic:synthetic_study",
+    "calibrate": "calibrate:calibrate",
     "export": "study:export",
     "study": "study:study",
     "replay": "window:replay",
@@ -49,6 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_run(sub)
     _add_benches(sub)
     _add_study(sub)
+    _add_calibrate(sub)
     _add_replay(sub)
     _add_robot(sub)
     _add_protocol(sub)
@@ -112,7 +114,8 @@ def _add_benches(sub) -> None:
     bench_gui.add_argument("--seconds", type=float, default=20.0)
     bench_gui.add_argument("--script", default="figure8", help="built-in script driving the pipeline")
     bench_gui.add_argument("--cameras", type=int, default=0, metavar="N",
-                           help="N simulated 640x480 30 fps cameras in the Cameras dock during the run")
+                           help="N simulated 640x480 30 fps cameras in the Cameras dock during the run, "
+                                "recorded by the Record button (exit 1 if a picture is dropped)")
     bench_gui.add_argument("--json", action="store_true")
     estop = sub.add_parser("bench-estop", help="how fast the E-stop stops every output, over many trips")
     estop.add_argument("--robot", dest="estop_robot", default=None, help="profile name or YAML file (default ur3_t42)")
@@ -151,6 +154,9 @@ def _add_study(sub) -> None:
     autopilot.add_argument("--seed", dest="autopilot_seed", type=int, default=0, metavar="S",
                            help="the simulated operator's random seed (default 0); with --population the "
                                 "base seed: P01 runs with S, P02 with S+1, …")
+    autopilot.add_argument("--assistance", dest="autopilot_assistance", default=None, metavar="MODE",
+                           help="the twin helps: direct, assisted_grasp or blend, with options as "
+                                "blend?max_blend=0.5 (docs/assistance.md; default: direct)")
     autopilot.add_argument("--record", type=Path, metavar="FILE",
                            help="record samples, commands, target, events and cubes to this MCAP file")
     autopilot.add_argument("--population", type=int, default=None, metavar="N",
@@ -187,6 +193,18 @@ def _add_study(sub) -> None:
     correct.add_argument("--tower-index", dest="correct_tower", type=int, metavar="N", help="which tower, from 1")
     correct.add_argument("--withdraw", action="store_true", help="it did not happen (takes no other change)")
     correct.add_argument("--reason", required=True, metavar="TEXT", help="why (what the video shows)")
+
+
+def _add_calibrate(sub) -> None:
+    calibrate = sub.add_parser("calibrate", help="a study's rates beside the paper's Table I (the simulated novice's "
+                                                 "calibration, docs/assistance.md)")
+    calibrate.add_argument("paths", nargs="+", type=Path, metavar="PATH",
+                           help="export folders (searched below for events.csv, sessions.csv) or those files")
+    calibrate.add_argument("--source", dest="calibrate_source", choices=("manual", "auto", "any"), default="manual",
+                           help="whose events count, as analyze's --source (default manual: the twin's where "
+                                "a phase has no experimenter's events)")
+    calibrate.add_argument("--csv", dest="calibrate_csv", type=Path, metavar="FILE",
+                           help="also write the table to this CSV file")
 
 
 def _add_replay(sub) -> None:

@@ -19,7 +19,8 @@ def autopilot(args) -> int:
     options = AutopilotOptions(out=args.out, robot=args.autopilot_robot, minutes=args.minutes, speed=args.speed,
                                participant=args.participant, condition=args.condition, record=args.record,
                                operator=args.autopilot_operator, seed=args.autopilot_seed,
-                               population=args.population, jobs=args.jobs)
+                               population=args.population, jobs=args.jobs,
+                               assistance=args.autopilot_assistance)
     with stop_on_signals() as stop:
         code = run_autopilot(options, should_stop=stop.is_set)
     if stop.by:

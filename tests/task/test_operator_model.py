@@ -101,12 +101,14 @@ def test_same_seed_same_hand_other_seed_another():
 def test_the_novice_trembles_in_its_band_at_its_amplitude():
     # A still hand (one reach to where it already is), no bias: what moves is the tremor alone.
     still = Waypoints([HOME], seconds=30.0)
-    out = _play(HumanOperator(replace(NOVICE, bias_per_m=0.0), still), 30.0)
+    human = HumanOperator(replace(NOVICE, bias_per_m=0.0, bias_spread_per_m=0.0), still)
+    out = _play(human, 30.0)
     settled = out["t"] > 2.0  # past the tremor's onset and the delay line's start
     residual = out["pos"][settled] - HOME
     rms = residual.std(axis=0)
-    assert np.all(rms > 0.6 * NOVICE.tremor_m) and np.all(rms < 1.6 * NOVICE.tremor_m), rms
-    assert np.abs(residual.mean(axis=0)).max() < 0.5 * NOVICE.tremor_m  # zero-mean: no drift
+    amplitude = human.person.tremor_m  # the seed's person's (test_operator_model_person.py)
+    assert np.all(rms > 0.6 * amplitude) and np.all(rms < 1.6 * amplitude), rms
+    assert np.abs(residual.mean(axis=0)).max() < 0.5 * amplitude  # zero-mean: no drift
     power = np.abs(np.fft.rfft(residual, axis=0)) ** 2
     freq = np.fft.rfftfreq(len(residual), 1 / RATE_HZ)
     band = (freq > NOVICE.tremor_hz * (1 - NOVICE.tremor_band) - 0.5) & (freq < NOVICE.tremor_hz * (1 + NOVICE.tremor_band) + 0.5)

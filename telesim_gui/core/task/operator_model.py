@@ -16,19 +16,26 @@ parameter in `OperatorModel` (docs/assistance.md, "A simulated operator", has th
 - position bias (`bias_per_m`): a radial error of this many metres per metre of the goal's
   horizontal distance from the body (taken as the robot's base); negative falls short. The
   person believes the biased place is the goal, so the script is shown the TCP less the bias:
-  it "arrives" where the person thinks the cube is.
+  it "arrives" where the person thinks the cube is. Depth judged in VR is noisy as well as short:
+  each new place looked at (a reach whose goal is SAME_PLACE_M or more from the last one's) gets
+  a judgement of its own, `bias_spread_per_m` × a normal draw more, kept for the reaches to the
+  same place (the descent onto a cube is judged where its approach was).
 - pauses (`pause_rate_hz`, Poisson while engaged; each 0.5–1.5 × `pause_s`): the script's clock
   stops, so the hand stops where it is (tremor apart) and the move resumes from there.
 - grip timing (`grip_lag_s` ± `grip_lag_spread_s`): each grip change comes this much later than
   the hand's delay; negative is early, at most the reaction delay early (the delay line is all
   the look-ahead a causal filter has).
 - pace (`pace`): the script's clock runs at this rate, so every move, grip and wait is slower.
+- the person (`person_spread`): people differ, so a seed draws a person as well as their noise:
+  their tremor amplitude and their depth bias are the model's × a lognormal factor each
+  (exp(`person_spread` × a normal draw)); `HumanOperator.person` is the model they play with.
 
-Deterministic for a seed: one numpy Generator per effect, all spawned from `seed`, so changing
-one effect's rate does not reshuffle another's draws. With every effect off (EXPERT) the output
-is the script's own, value for value. The clutch is never delayed: a release (a hold, an
-E-stop, the engage gate closing) reaches the output at once and empties the delay line, so
-nothing of the human model outlives a stop; the next engage starts afresh on the TCP.
+Deterministic for a seed: one numpy Generator per effect (and one for the person), all spawned
+from `seed`, so changing one effect's rate does not reshuffle another's draws. With every effect
+off (EXPERT) the output is the script's own, value for value. The clutch is never delayed: a
+release (a hold, an E-stop, the engage gate closing) reaches the output at once and empties the
+delay line, so nothing of the human model outlives a stop; the next engage starts afresh on the
+TCP.
 """
 
 from __future__ import annotations
@@ -44,6 +51,7 @@ TREMOR_COMPONENTS = 6  # sinusoids per axis: enough for noise that does not look
 TREMOR_ONSET_S = 0.5  # tremor fades in from each engage: the clutch binds exactly on the TCP
 MAX_GRIP_LATE_S = 1.5  # a late grip later than this is a different mistake (a pause covers it)
 KEEP_S = 0.5  # the delay line keeps this much history beyond what any lookup needs
+SAME_PLACE_M = 0.01  # a reach's goal this near the last one's is the same place, judged once
 
 
 @dataclass(frozen=True)
@@ -59,11 +67,13 @@ class OperatorModel:
     overshoot_spread: float = 0.0
     correction_s: float = 0.4
     bias_per_m: float = 0.0
+    bias_spread_per_m: float = 0.0
     pause_rate_hz: float = 0.0
     pause_s: float = 1.0
     grip_lag_s: float = 0.0
     grip_lag_spread_s: float = 0.0
     pace: float = 1.0
+    person_spread: float = 0.0
     seed: int = 0
 
     def __post_init__(self):
@@ -80,8 +90,9 @@ def _problem(m: OperatorModel) -> str:
             return f"{f.name} must be a finite number, not {value!r}"
     checks = [
         (0.0 <= m.reaction_s <= 2.0, "reaction_s must be between 0 and 2 s"),
-        (m.tremor_m >= 0.0 and m.overshoot_spread >= 0.0 and m.grip_lag_spread_s >= 0.0,
-         "tremor_m, overshoot_spread and grip_lag_spread_s must not be negative"),
+        (min(m.tremor_m, m.overshoot_spread, m.grip_lag_spread_s, m.bias_spread_per_m) >= 0.0,
+         "tremor_m, overshoot_spread, grip_lag_spread_s and bias_spread_per_m must not be negative"),
+        (0.0 <= m.person_spread <= 1.0, "person_spread must be between 0 and 1 (the sd of a log factor)"),
         (m.tremor_hz > 0.0 and 0.0 <= m.tremor_band < 1.0, "tremor_hz must be positive and tremor_band in [0, 1)"),
         (-1.0 < m.overshoot < 1.0, "overshoot must be a fraction of the reach, between -1 and 1"),
         (m.correction_s > 0.0 and m.pause_s > 0.0, "correction_s and pause_s must be positive"),
@@ -93,14 +104,35 @@ def _problem(m: OperatorModel) -> str:
 
 
 EXPERT = OperatorModel(name="expert")
-# A first guess from the motor-control literature (visual reaction ~0.3 s, a hand held up in the
-# air trembling ~1–2 mm, reach end-point errors of 5–10 % of the distance, depth judged short in
-# VR), with a pace that leaves a novice far slower than the script. To be calibrated against the
-# paper's Table I (docs/assistance.md).
+# The paper's novices (calibrated against its Table I: docs/assistance.md, "The novice,
+# calibrated"; each figure and the observation it stands for):
+#   reaction_s 0.3       visual reaction time: every "arrived, now grip" waits this long more
+#   tremor_m 1.5 mm @ 6 Hz   a hand held up in the air trembles 1-2 mm; through the pipeline it is
+#                        most of what a held cube's grip must bear (the UR3's drops, Table I)
+#   overshoot 6 ± 8 %    reach end-point errors of 5-10 % of the distance, corrected in 0.5 s
+#   bias_per_m -1 %      depth along the line of sight judged short (a cube 0.5 m out reached
+#                        5 mm short; -2 % put Baxter's 3rd cube 16 mm off the 2nd, 12 allowed) ...
+#   bias_spread_per_m 1 % ... and noisy, place by place: grasps off the cube's centre and places
+#                        off the tower's, a different one each time (Table I's drops on any cube,
+#                        not always the same one, and 85 % of Baxter's people built a tower)
+#   pause 1/20 Hz, 1.5 s  stopping to look; pace 0.7: a novice far slower than the script
+#   grip_lag 0.1 ± 0.15 s    the grip closed or opened late, sometimes early
+#   person_spread 0.35   people differ: a seed's tremor and depth bias are its own (Table I's
+#                        sd across participants, 14-19 points, is mostly between people)
 NOVICE = OperatorModel(name="novice", reaction_s=0.3, tremor_m=0.0015, tremor_hz=6.0, tremor_band=0.3,
-                       overshoot=0.06, overshoot_spread=0.08, correction_s=0.5, bias_per_m=-0.02,
-                       pause_rate_hz=1 / 20, pause_s=1.5, grip_lag_s=0.1, grip_lag_spread_s=0.15, pace=0.7)
+                       overshoot=0.06, overshoot_spread=0.08, correction_s=0.5, bias_per_m=-0.01,
+                       bias_spread_per_m=0.01, pause_rate_hz=1 / 20, pause_s=1.5, grip_lag_s=0.1,
+                       grip_lag_spread_s=0.15, pace=0.7, person_spread=0.35)
 PRESETS = {"expert": EXPERT, "novice": NOVICE}
+
+
+def individual(model: OperatorModel, rng: np.random.Generator) -> OperatorModel:
+    """The person a seed draws: the model's tremor amplitude and depth bias, each × its own
+    lognormal factor exp(person_spread × N(0, 1)); the model itself when person_spread is 0."""
+    tremor, bias = np.exp(model.person_spread * rng.standard_normal(2))
+    if model.person_spread == 0.0:
+        return model
+    return replace(model, tremor_m=model.tremor_m * float(tremor), bias_per_m=model.bias_per_m * float(bias))
 
 
 def preset(name: str, seed: int = 0) -> OperatorModel:
@@ -199,9 +231,12 @@ class HumanOperator:
     def __init__(self, model: OperatorModel, script, body_xy=(0.0, 0.0)):
         self.model, self.script = model, script
         self.body_xy = np.asarray(body_xy, float)[:2]
-        tremor_rng, self._reach_rng, self._pause_rng, self._grip_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(model.seed).spawn(4))
-        self.tremor = Tremor(model.tremor_m, model.tremor_hz, model.tremor_band, tremor_rng)
+        # Spawned children are the same whatever their number: the first four are as they were.
+        tremor_rng, self._reach_rng, self._pause_rng, self._grip_rng, self._depth_rng, person_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(model.seed).spawn(6))
+        self.person = individual(model, person_rng)
+        self.tremor = Tremor(self.person.tremor_m, model.tremor_hz, model.tremor_band, tremor_rng)
+        self._judged: tuple[np.ndarray, float] | None = None  # (the place judged, its bias per metre)
         self.line = DelayLine()
         self.pauses: list[tuple[float, float]] = []  # (start, end) on the real clock
         self.script_t = 0.0  # the script's clock: real time less what pace and pauses took
@@ -269,8 +304,11 @@ class HumanOperator:
 
     # --- the reach: overshoot, correction and bias ------------------------------------------------------
     def _bias_at(self, goal) -> np.ndarray:
-        radial = np.asarray(goal, float)[:2] - self.body_xy
-        return np.array([*(self.model.bias_per_m * radial), 0.0])
+        xy = np.asarray(goal, float)[:2]
+        if self._judged is None or np.linalg.norm(xy - self._judged[0]) >= SAME_PLACE_M:
+            p = self.person  # a new place looked at: judged afresh (one draw whether spread or not)
+            self._judged = (xy.copy(), p.bias_per_m + p.bias_spread_per_m * self._depth_rng.standard_normal())
+        return np.array([*(self._judged[1] * (xy - self.body_xy)), 0.0])
 
     def _follow_reach(self, reach: Reach | None) -> None:
         m = self.model
