@@ -101,6 +101,11 @@ class CameraPanel(QWidget):
     def add_typed(self) -> None:
         if self.add(self.spec_edit.text()) is None:
             self.spec_edit.clear()
+            # Done typing: the field lets go of the keyboard. While a text field has it, Space
+            # types a space instead of tripping the E-stop and E, G and the arrows edit the text
+            # (ui/input_guard_filter.py): after adding a camera, the experimenter's next E typed
+            # "e" into the spec instead of engaging. A spec refused stays, to be corrected.
+            self.spec_edit.clearFocus()
 
     def remove(self, spec: str) -> None:
         if self.cameras.remove(spec):

@@ -19,7 +19,12 @@ window, its floating docks included (its dialogs keep their own keys, but for Es
 - The assist key (A) is held, not pressed: its press and its release go to `assist_key(held)`
   (the OS's auto-repeat of a held key is no new press), wherever the focus is but a text field;
   when the window loses the keyboard (another window, another application) it is let go, since
-  its release would go elsewhere and the twin would go on helping.
+  its release would go elsewhere and the twin would go on helping. On X11 a held key repeats as
+  release-press pairs, and Qt marks a pair as auto-repeat only when the press has already
+  arrived as it reads the release: under Xvfb on a busy machine most pairs came unmarked, and
+  a held A let go 25 times a second, each time ending the twin's approach (and arming a new
+  one). So a release is taken RELEASE_SETTLE_MS later, unless A is pressed again meanwhile; a
+  person cannot let go and press again that fast.
 - In a number box, the window's letter keys (E engage, H home, the study's P L D X T …) work
   as everywhere else: no number has letters, so the box has no use for them.
 - A combo box that is not open takes no key (its arrows and letters would choose an item, and
@@ -32,7 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
     QApplication,
@@ -53,6 +58,10 @@ COMMAND_MODIFIERS = (Qt.KeyboardModifier.ControlModifier | Qt.KeyboardModifier.A
 # The window no longer gets the keyboard: a held assist key's release would go elsewhere.
 LOSING_KEYS = (QEvent.Type.WindowDeactivate, QEvent.Type.ApplicationDeactivate, QEvent.Type.Hide)
 FOCUS_KEYS = (Qt.Key.Key_Tab, Qt.Key.Key_Backtab)  # moving the focus on is not choosing anything
+# How long a release of A waits for the press of an auto-repeat pair Qt did not recognise: X11
+# repeats at 25-30 Hz by default and sends the pair at once; 80 ms of help more after a real
+# release is nothing the gates, the disengage or the E-stop wait for.
+RELEASE_SETTLE_MS = 80
 KEY_HELP = ("E-stop: Esc anywhere; Space anywhere except while typing in a text field (it types a "
             "space there). The virtual controller's keys work whatever has the focus, except in a text field.")
 
@@ -84,6 +93,10 @@ class InputGuard(QObject):
         self.virtual_key = virtual_key
         self.assist_key = assist_key
         self.assist_held = False
+        self._release = QTimer(self)  # a release of A waiting to be sure it is not auto-repeat
+        self._release.setSingleShot(True)
+        self._release.setInterval(RELEASE_SETTLE_MS)
+        self._release.timeout.connect(lambda: self._assist(False))
         QApplication.instance().installEventFilter(self)
         window.destroyed.connect(self.remove)
 
@@ -168,7 +181,9 @@ class InputGuard(QObject):
             event.accept()
             return True
         if key == ASSIST_KEY and self.assist_key is not None and not event.modifiers() & COMMAND_MODIFIERS:
-            if not event.isAutoRepeat():
+            if self._release.isActive():
+                self._release.stop()  # the press of an auto-repeat pair: the key is still down
+            elif not event.isAutoRepeat():
                 self._assist(True)
             event.accept()
             return True
@@ -177,15 +192,15 @@ class InputGuard(QObject):
             return True
         return False
 
-
     def _assist_release(self, obj, event) -> bool:
         if event.key() != ASSIST_KEY or event.isAutoRepeat() or not self.assist_held or self._where(obj) != "window":
             return False
-        self._assist(False)
+        self._release.start()  # let go in RELEASE_SETTLE_MS, unless A is pressed again
         event.accept()
         return True
 
     def _assist(self, held: bool) -> None:
+        self._release.stop()  # a focus loss lets go at once; a press keeps the key held
         if self.assist_key is None or held == self.assist_held:
             return
         self.assist_held = held

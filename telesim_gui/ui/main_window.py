@@ -50,6 +50,8 @@ from telesim_gui.ui.virtual_keys import HELP, handle_key
 from telesim_gui.ui.window_recording import WindowRecording
 from telesim_gui.ui.window_state import StateMirror
 
+QWIDGETSIZE_MAX = 16_777_215  # Qt's largest widget size: no maximum
+
 RENDER_SIZE = (640, 480)  # the first picture; then this many pixels at the view's aspect (ui/render_fit.py)
 SECOND_SIZE = (320, 240)  # the second view: the study's bird's-eye view, smaller, every other frame
 RENDER_MAX_FPS = 60
@@ -139,7 +141,15 @@ class MainWindow(QMainWindow):
         self.fps_label = QLabel()
         for widget in (self.robot_label, self.state_label, self.pipeline_label, self.renderer_label, self.fps_label):
             self.statusBar().addPermanentWidget(widget)
+        self.statusBar().messageChanged.connect(self._make_room_for_message)
         self.statusBar().showMessage(HELP, 15_000)
+
+    def _make_room_for_message(self, message: str) -> None:
+        # A message gets only what the permanent labels leave: at 1366 pixels, with the assist
+        # line, that was ~80 ("E-STOP: eve"). While one shows, the renderer's description (the
+        # least urgent label; its tooltip stays whole) gives way to it.
+        label = self.renderer_label
+        label.setMaximumWidth(label.minimumSizeHint().width() if message else QWIDGETSIZE_MAX)
 
     # --- profile ------------------------------------------------------------------------------
     def open_profile(self, ref: str) -> bool:

@@ -208,6 +208,16 @@ def test_a_bad_correction_is_refused_in_one_sentence_and_writes_nothing(study, t
     assert count_rows(journal.path) == rows
 
 
+@pytest.mark.parametrize("changes", [{"event": "pick"}, {"t_s": 20.0}, {"withdraw": True}])
+def test_the_twins_assist_marks_are_its_own_log_and_never_corrected(study, changes):
+    journal, session, _ = study
+    mark = log(journal, session, "task", "assist_start", 18.0, source="auto", cube="left")
+    rows = count_rows(journal.path)
+    with pytest.raises(ValueError, match="is the twin's assist_start: when the twin helped is the app's own log"):
+        correct_event(journal, mark.event_id, **({"reason": "checked"} | changes))
+    assert count_rows(journal.path) == rows
+
+
 def test_an_event_of_a_phase_still_running_is_left_to_undo(study):
     journal, session, _ = study
     journal.start_phase(session, 1, "B", "ur3_t42", "mouse", "training", wall_time=WHEN)

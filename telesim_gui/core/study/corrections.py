@@ -121,6 +121,9 @@ def _correctable(journal: StudyJournal, event_id: int) -> tuple[StudyEvent, Phas
                          "nothing to correct")
     if old.event in PHASE_BOUNDARIES:
         raise ValueError(f"event {event_id} is a {old.event}, which marks the phase's run and cannot be corrected")
+    if old.event.startswith("assist_"):
+        raise ValueError(f"event {event_id} is the twin's {old.event}: when the twin helped is the app's own log, "
+                         "not an observation to correct")
     newer = journal.superseded_by(event_id)
     if newer is not None:
         while (next_one := journal.superseded_by(newer.event_id)) is not None:

@@ -16,6 +16,7 @@ from PySide6.QtWidgets import QDialog
 
 from telesim_gui.core.recording.timeline import Marker, ReplayTimeline
 from telesim_gui.core.study.records import StudyEvent
+from telesim_gui.ui.replay.correctable import why_not_correctable
 
 try:  # the corrections are the study's part (another module of the project)
     from telesim_gui.core.study.corrections import chain_ends, corrections_for, study_folder_of
@@ -68,9 +69,7 @@ class EventCorrections(QObject):
     def open_dialog(self, marker: Marker, parent) -> bool:
         """The CorrectionDialog for `marker`'s event (the newest of its corrections); False, and
         `failed` saying why, if it cannot be corrected here."""
-        why = self.why_not()
-        if why is None and (marker is None or marker.event is None):
-            why = "no study event at or before the playhead to correct"
+        why = self.why_not() or why_not_correctable(marker.event if marker is not None else None)
         if why is not None:
             self.failed.emit(why)
             return False

@@ -24,9 +24,13 @@ from PySide6.QtWidgets import QMenu, QToolTip, QWidget
 
 from telesim_gui.core.recording.timeline import Marker, event_label
 from telesim_gui.core.study.records import WITHDRAWN, StudyEvent
+from telesim_gui.ui.replay.correctable import why_not_correctable
 
 COLOURS = {"pick": "#1f77b4", "place": "#2ca02c", "drop": "#ff7f0e", "collapse": "#d62728",
-           "tower": "#9467bd", "reset": "#7f7f7f", "note": "#bcbd22"}
+           "tower": "#9467bd", "reset": "#7f7f7f", "note": "#bcbd22",
+           # The twin's help, in cyan: drawn (and named in the legend) as the phase's frame before,
+           # so a blend study's timeline seemed full of phase boundaries.
+           "assist_start": "#17becf", "assist_end": "#0e7c86"}
 PHASE_COLOUR = "#404040"  # phase_start, phase_end: the frame of the trial, not its content
 STRUCK_ALPHA = 70
 STRIKE_COLOUR = "#202020"
@@ -69,7 +73,7 @@ def legend_html(markers: list[Marker]) -> str:
 
     def swatch(kind: str) -> str:
         colour = COLOURS.get(kind, PHASE_COLOUR)
-        return f"<span style='color:{colour}'>&#9646;</span>&nbsp;{kind}"
+        return f"<span style='color:{colour}'>&#9646;</span>&nbsp;{kind.replace('_', ' ')}"
 
     return "&nbsp;&nbsp;".join([*map(swatch, shown), "<s>struck</s>: corrected", "&bull; on top: a correction"])
 
@@ -242,7 +246,10 @@ class EventMarkers(QWidget):
         target = tick.newest()
         menu = QMenu(self)
         action = menu.addAction(f"Correct event {target.event.event_id}…" if target.event else "Correct event…")
-        action.setEnabled(self.can_correct and target.event is not None)
+        why = why_not_correctable(target.event)
+        action.setEnabled(self.can_correct and why is None)
+        if why is not None and target.event is not None:
+            menu.addAction(why[0].upper() + why[1:]).setEnabled(False)  # said where the choice is refused
         action.triggered.connect(lambda: self.correct_requested.emit(target))
         menu.popup(where)
         self.context_menu = menu  # kept: a test (and Qt) needs it alive while it shows

@@ -42,6 +42,20 @@ def done_text(s: StudySession) -> str:
             f"(<b>{html.escape(c.name)}</b>), {s.phase} phase; what was logged is kept.")
 
 
+def assistance_text(s: StudySession) -> str:
+    """How the twin helps in the current condition, for a protocol where some condition assists
+    ("" where none does: a study of direct control needs no word on it). The condition's name
+    may not say it, and the experimenter must know whether the A key does anything."""
+    if all(c.assistance.mode == "direct" for c in s.conditions):
+        return ""
+    a = s.conditions[s.condition_index].assistance
+    if a.mode == "blend":
+        return f"assistance: blend, up to {a.max_blend:.0%} towards the predicted cube"
+    if a.mode == "assisted_grasp":
+        return f"assistance: assisted grasp, A held within {a.reach_m * 100:.0f} cm of a cube"
+    return "assistance: none (direct control)"
+
+
 def countdown_text(remaining_s: float) -> str:
     """mm:ss rounded up: a countdown reads 00:00 only once the time is really up."""
     seconds = max(0, math.ceil(remaining_s - 1e-9))
@@ -90,8 +104,10 @@ class PhaseView(QWidget):
         if c is None:
             self.condition.setText(done_text(s))
         else:
-            self.condition.setText(f"Condition {s.condition_index + 1}/{len(s.conditions)}: <b>{c.name}</b> — "
-                                   f"{c.robot}, {c.controller}")
+            helps = assistance_text(s)
+            self.condition.setText(f"Condition {s.condition_index + 1}/{len(s.conditions)}: "
+                                   f"<b>{html.escape(c.name)}</b> — {html.escape(c.robot)}, "
+                                   f"{html.escape(c.controller)}" + (f"<br>{helps}" if helps else ""))
         recovered = " (picked up after an interruption)" if s.interrupted else ""
         phase = s.phase if s.step != Step.DONE else "—"
         step = STEP_TEXT[s.step] if c is not None or close_reason(s) == COMPLETED else "session ended early"

@@ -4,13 +4,16 @@ and for the session on screen, from the journal (which stays the only raw copy).
 The whole study goes to the chosen folder itself, where `telesim-gui analyze` and the Analysis
 window look for it; each session to sessions/<session_id>/ beneath, so the two never mix.
 A disk that refuses the files is a StudyDiskFault naming the folder (export_journal.py).
+sessions.csv's `assistance` column is each condition's mode from the protocol the session was run
+with, as `telesim-gui export` writes it (it was left empty here: a study of shared autonomy
+exported from the window could not be analysed by mode).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from telesim_gui.core.study.export_journal import export_fault
+from telesim_gui.core.study.export_journal import assistance_modes, export_fault
 from telesim_gui.core.study.exports import export_study
 from telesim_gui.core.study.journal import StudyJournal
 
@@ -37,16 +40,17 @@ def nearest_existing(folder: Path) -> Path:
 
 def export_whole_study(journal: StudyJournal, out_dir: Path) -> list[Path]:
     try:
-        return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers())
+        return export_study(Path(out_dir), journal.events(), journal.phase_runs(), journal.answers(),
+                            modes=assistance_modes(journal.sessions()))
     except OSError as exc:
         raise export_fault(exc, out_dir) from None
 
 
 def export_session(journal: StudyJournal, session_id: str, out_dir: Path) -> list[Path]:
-    participant_id = journal.session(session_id).participant_id
+    session = journal.session(session_id)
     try:
         return export_study(Path(out_dir), journal.events(session_id), journal.phase_runs(session_id),
-                            journal.answers(participant_id))
+                            journal.answers(session.participant_id), modes=assistance_modes([session]))
     except OSError as exc:
         raise export_fault(exc, out_dir) from None
 

@@ -14,7 +14,8 @@ from .conftest import begin
 
 EVENTS = "event_id,session_id,participant_id,condition,robot,controller,phase,event,t_s,wall_time,source,cube,tower_index,note,supersedes"
 SESSIONS = ("session_id,participant_id,condition,robot,controller,phase,duration_s,picks,places,drops,collapses,"
-            "towers,placing_rate,dropping_rate,collapse_rate,still_in_place_rate,tower_times_s,seq")
+            "towers,placing_rate,dropping_rate,collapse_rate,still_in_place_rate,tower_times_s,seq,"
+            "assisted_s,assisted_share,assistance")
 QUESTIONNAIRE = "participant_id,condition,item,value"
 
 
