@@ -134,3 +134,26 @@ def test_a_goal_that_leaps_ends_the_blend_rather_than_drag_the_target_along():
         assert max(steps) < 0.005 and rig.pipeline.counters.jumps == 0
     finally:
         rig.close()
+
+
+def test_a_hand_low_over_the_table_is_leaned_only_once_it_is_over_its_goal():
+    """The blend of two safe poses need not be safe: a hand just above the table (fingertips
+    1 cm over it, as right after a grasp) heading sideways for a cube is not leaned towards it
+    until it is over it. Leaned on the way, the fingers met the table (Baxter's table plane held
+    the arm: 4 holds in 2 minutes of blend). That the blend still leans a clear hand: the tests
+    above."""
+    rig = AssistRig("blend")
+    try:
+        right = rig.cube("right")
+        helper = rig.assistant.helper
+        low_z = right[2] + helper.targets.lift_m + 0.01  # below the table's clear height (0.4 of a side)
+        aside = np.array([*(right[:2] + 0.6 * (rig.home[0][:2] - right[:2])), low_z])
+        down, along = glide(rig.home[0], aside, 0.05, 2.0), glide(aside, (right[0], right[1], low_z), 3.5, 2.0)
+        rig.run(6.5, lambda t: Hand(down(t) if t < 3.5 else along(t)))
+        over = 0.5 * helper.targets.size
+        leg = [c for c in rig.samples() if c.t >= 3.5]
+        away = [c.state for c in leg if np.linalg.norm(c.operator.position[:2] - right[:2]) > over + 0.005]
+        assert away and all(s.weight == 0.0 and not s.active for s in away)
+        assert rig.pipeline.counters.holds == 0
+    finally:
+        rig.close()

@@ -11,6 +11,10 @@ Policy blending as in Dragan & Srinivasa (IJRR 2013), with their minimum-cost-to
 - confidence: the posterior's margin p(best) − p(second); with one goal (a cube in the hand) it
   is always 1, so `trust` — the path's detour from going straight for the goal, `excess_m` —
   is what lowers the weight when the operator heads elsewhere;
+- the blend leans a hand only where that is safe: over its goal, or clear of what is under
+  it (`approach_m` above a cube or the tower's top there; over the bare table, the fingertips
+  0.4 of a cube's side above it). Between two safe poses (the hand's at the table, the
+  goal's above the tower) the blend of them need not be one;
 - the blend never pulls the hand down onto a goal: the goal's height is the operator's own,
   kept between the grasp (or release) height and `approach_m` above it. The twin lines the
   hand up over the cube and turns it; the descent is the operator's (pulled down onto a cube it
@@ -48,6 +52,7 @@ START_WEIGHT = 0.10  # the weight the blend must be worth to start
 STOP_WEIGHT = 0.05  # below this it fades out
 MAX_DT_S = 0.05  # a gap in the samples does not let the weight leap
 MOVED_OF_CUBE = 0.5  # of a cube's side: a goal this far from its point is given a new point
+OVER_OF_CUBE = 0.5  # of a cube's side: the hand this near its goal horizontally is over it
 PAUSE_SPEED_M_S = 0.02  # the operator's target slower than this is still …
 PAUSE_S = 0.25  # … and still this long is a pause
 # The goals (cube poses read from the physics, grasp orientations) are read again this often, not
@@ -94,7 +99,7 @@ class BlendAssist:
             return self.stop(f"{self.goal} moved")
         s = self.settings
         wanted = 0.0
-        if predicted is not None:
+        if predicted is not None and self._clear(operator_tcp[0], goals[predicted]):
             trust = float(np.exp(-prediction.excess_m / s.wander_m))
             wanted = min(s.max_blend, confidence * s.gain * trust)
         if self.weight == 0.0:
@@ -113,6 +118,19 @@ class BlendAssist:
         w = self.weight
         pose = (operator_tcp[0] + w * (goal[0] - operator_tcp[0]), quat_slerp(operator_tcp[1], goal[1], w))
         return Proposal(True, pose, None, self.goal, confidence, w, "blending" if toward > 0 else "fading")
+
+    def _clear(self, hand, goal) -> bool:
+        """May the blend lean the hand towards `goal` (a Goal) from `hand` now? Over it
+        (within OVER_OF_CUBE of a cube's side), always: lining up and turning for the descent.
+        Elsewhere only once the hand is clear of what is under it (clear_height): the
+        goal's approach pose is a safe pose and the hand's own is, but a pose between them need
+        not be — leaned sideways straight after a grasp, the fingers still at the table met it
+        (the safety filter's table plane held Baxter, 4 holds in 2 minutes), and after a place,
+        still around the cube just set down, they knocked the tower over."""
+        hand = np.asarray(hand, float)
+        if np.linalg.norm(goal.pose[0][:2] - hand[:2]) <= OVER_OF_CUBE * self.targets.size:
+            return True
+        return bool(hand[2] >= self.targets.clear_height(hand, self.settings.approach_m, goal.name))
 
     def _level(self, pose: Pose, hand) -> Pose:
         """The goal at the hand's own height, kept between its own and approach_m above it."""

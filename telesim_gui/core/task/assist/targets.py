@@ -29,6 +29,7 @@ from telesim_gui.core.twin.transforms import angle_between, quat_from_matrix, qu
 TOWER = "tower"  # the goal that is the tower's top
 PLACE_GAP_M = 0.004  # the held cube is let go this far above its resting place (as the autopilot does)
 UP = np.array([0.0, 0.0, 1.0])
+TABLE_CLEAR_OF_CUBE = 0.4  # of a cube's side: the fingertips this far above the bare table are clear of it
 MOVED_M, TURNED_RAD = 0.001, np.radians(0.5)  # a cube moved less is where its grasps were worked out
 
 Pose = tuple[np.ndarray, np.ndarray]
@@ -97,6 +98,20 @@ class TaskTargets:
             top, orientation = self.cube(tower[-1])
             return top + (self.size + PLACE_GAP_M) * UP, yaw_of(orientation)
         return np.array([*self.target_xy, self.table_z + self.size / 2 + PLACE_GAP_M]), 0.0
+
+    def clear_height(self, xy, approach_m: float, goal: str = "") -> float:
+        """How high the TCP must be at `xy` for the hand (and a cube it holds) to move sideways
+        clear of what is under it: `approach_m` above the grasp height (centre + `lift_m`) of the
+        highest cube standing within a cube's side of it (the tower's top, a cube just set
+        down), where the fingers would knock it; over the bare table, TABLE_CLEAR_OF_CUBE of a
+        side above a table cube's grasp height, where the fingertips only need to clear the table.
+        The cube named `goal` is no obstacle: lining the hand up over it is the point."""
+        xy, size = np.asarray(xy, float)[:2], self.size
+        clear = self.table_z + size / 2 + self.lift_m + TABLE_CLEAR_OF_CUBE * size
+        for key, (position, _) in self.task.cube_poses().items():
+            if key.removeprefix("cube:") not in (self.held(), goal) and np.linalg.norm(np.asarray(position[:2]) - xy) < size:
+                clear = max(clear, float(position[2]) + self.lift_m + approach_m)
+        return clear
 
     # --- poses ------------------------------------------------------------------------------------
     def grasp_pose(self, name: str, near) -> Pose:
