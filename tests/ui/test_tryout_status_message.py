@@ -6,28 +6,13 @@ pixels. While a message shows, the renderer's description gives way; it comes ba
 from __future__ import annotations
 
 import pytest
-from PySide6.QtCore import QRect
 
-from telesim_gui.ui import window_geometry
-from telesim_gui.ui.main_window import MainWindow
 from telesim_gui.ui.virtual_keys import HELP
+from tests.ui.test_layout import laptop  # noqa: F401 - the fixture: one window on a 1366x768 screen
 
-LAPTOP = QRect(0, 0, 1366, 768)
 RENDERER = "Renderer: OpenGL (Mesa llvmpipe), meshes decimated to 20k triangles (of 69k)"  # as the laptop showed
 ESTOP = "E-STOP: every output stopped. Ctrl+R resets."
 WAIT_MS = 30_000  # generous: a loaded 2-core machine
-
-
-@pytest.fixture(scope="module")
-def laptop(qapp, tmp_path_factory):
-    with pytest.MonkeyPatch.context() as mp:
-        for name in ("CACHE", "CONFIG", "DATA"):
-            mp.setenv(f"TELESIM_{name}_DIR", str(tmp_path_factory.mktemp(name.lower())))
-        mp.setattr(window_geometry, "available_geometry", lambda _window: QRect(LAPTOP))
-        win = MainWindow(robot="ur3_t42", remember=False)
-        win.show()
-        yield win
-        win.close()
 
 
 def _room(window) -> int:
@@ -43,7 +28,7 @@ def _fits(window, text: str) -> bool:
 
 
 @pytest.mark.parametrize("message", [HELP, ESTOP])
-def test_a_status_message_is_shown_whole_beside_the_long_renderer_line(laptop, qtbot, message):
+def test_a_status_message_is_shown_whole_beside_the_long_renderer_line(laptop, qtbot, message):  # noqa: F811
     qtbot.waitUntil(lambda: laptop.renderer.wait_ready(0) and "starting" not in laptop.renderer_label.text(),
                     timeout=90_000)
     laptop.renderer_label.setText(RENDERER)
