@@ -27,11 +27,10 @@ from typing import Any
 
 from mcap.records import Channel as McapChannel
 from mcap.records import Message, Metadata
-from mcap.stream_reader import StreamReader
 
 from telesim_gui.core.recording import schemas
 from telesim_gui.core.recording.channels import Channel, _stamp
-from telesim_gui.core.recording.reader import CUT, RecordingUnreadable
+from telesim_gui.core.recording.reader import RecordingUnreadable, whole_records
 
 PREFIX, SUFFIX = "/camera/", "/compressed"
 LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,31}")
@@ -112,14 +111,7 @@ def read_camera_frames(path: Path | str, topic: str | None = None) -> Iterator[t
     except OSError as exc:
         raise RecordingUnreadable(f"{path}: cannot be read ({exc.strerror})") from exc
     with fh:
-        records = StreamReader(fh, validate_crcs=True).records
-        while True:
-            try:
-                record = next(records)
-            except StopIteration:
-                return
-            except CUT:
-                return
+        for record in whole_records(fh):
             if isinstance(record, McapChannel):
                 channels[record.id] = record
             elif isinstance(record, Metadata) and record.name == "recording":
@@ -136,11 +128,7 @@ def camera_channels(path: Path | str) -> dict[str, dict[str, str]]:
     """Each camera topic of the recording with its channel metadata (spec, size, fps, quality)."""
     found: dict[str, dict[str, str]] = {}
     with Path(path).open("rb") as fh:
-        records = StreamReader(fh, validate_crcs=True).records
-        while True:
-            try:
-                record = next(records)
-            except (StopIteration, *CUT):
-                return found
+        for record in whole_records(fh):
             if isinstance(record, McapChannel) and is_camera_topic(record.topic):
                 found.setdefault(record.topic, dict(record.metadata))
+    return found

@@ -44,6 +44,25 @@ class RecordingUnreadable(ValueError):
     """The file is not a session recording (or cannot be opened); the message is for people."""
 
 
+def whole_records(fh, path: Path | None = None) -> Iterator:
+    """Every record of an MCAP stream in order, ending quietly at the first one cut short or
+    damaged (a kill's last chunk): everything before it was whole. With `path`, a file that is no
+    MCAP at all raises RecordingUnreadable naming it; without, it reads as empty."""
+    records = StreamReader(fh, validate_crcs=True).records
+    while True:
+        try:
+            record = next(records)
+        except StopIteration:
+            return
+        except InvalidMagic as exc:
+            if path is None:
+                return
+            raise RecordingUnreadable(f"{path}: not an MCAP recording") from exc
+        except CUT:
+            return
+        yield record
+
+
 @dataclass(frozen=True)
 class Recorded:
     topic: str
@@ -73,16 +92,7 @@ class Recording:
     def __iter__(self) -> Iterator[Recorded]:
         channels = self.channels
         with self.path.open("rb") as fh:
-            records = StreamReader(fh, validate_crcs=True).records
-            while True:
-                try:
-                    record = next(records)
-                except StopIteration:
-                    return
-                except InvalidMagic as exc:
-                    raise RecordingUnreadable(f"{self.path}: not an MCAP recording") from exc
-                except CUT:
-                    return  # cut short (a crash) or damaged: everything before this record was whole
+            for record in whole_records(fh, self.path):
                 if isinstance(record, Channel):
                     channels[record.id] = record
                 elif isinstance(record, Metadata) and record.name == "recording":
