@@ -32,6 +32,7 @@ from telesim_gui.render.scene_overlays import SceneOverlays
 MAIN, SECOND = "main", "second"
 
 RENDER_NICENESS = 15
+STATS_EVERY = 8
 # Rasteriser threads beside a real-time loop, and beside an ordinary one (measured on Baxter's
 # 42k triangles, 640×480: 21.7 ms a frame with one thread, 16.5 ms with two).
 LLVMPIPE_THREADS_BESIDE_RT, LLVMPIPE_THREADS = 2, 1
@@ -160,7 +161,8 @@ class _Timing:
     def __init__(self):
         self.frames = 0
         self.times: deque[float] = deque(maxlen=240)  # render ms, for mean / p99
-        self.stamps: deque[float] = deque(maxlen=240)  # when each frame was published, for fps
+        self.stamps: deque[float] = deque()  # when each frame of the last second was published, for fps
+        self.mean_ms = self.p99_ms = 0.0
 
     def publish(self, ring: FrameRing, rgba: np.ndarray, ticket: int, ms: float) -> None:
         self.times.append(ms)
@@ -168,10 +170,14 @@ class _Timing:
         ring.publish(rgba, ticket, self.frames)
         now = time.monotonic()
         self.stamps.append(now)
-        recent = sum(1 for t in self.stamps if now - t <= 1.0)
-        times = np.fromiter(self.times, float)
-        ring.publish_stats(self.frames, float(times.mean()), float(np.percentile(times, 99)),
-                           recent, self.times[-1], now)
+        while now - self.stamps[0] > 1.0:
+            self.stamps.popleft()
+        # The mean and p99 of 240 draws, every STATS_EVERY frames: a percentile each frame
+        # was 2 % of the renderer's time, which the window's frame rate pays for.
+        if self.frames % STATS_EVERY == 1 or STATS_EVERY == 1:
+            times = np.fromiter(self.times, float)
+            self.mean_ms, self.p99_ms = float(times.mean()), float(np.percentile(times, 99))
+        ring.publish_stats(self.frames, self.mean_ms, self.p99_ms, len(self.stamps), ms, now)
 
 
 class _SecondView:

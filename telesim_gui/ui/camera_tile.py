@@ -1,14 +1,15 @@
 """One camera in the camera dock: a line saying which camera and how it runs, and its picture.
 
-The picture is the camera's newest frame, painted at the widget's size keeping its aspect. The
-frame's RGB pixels are shown through a QImage over the numpy buffer itself (no copy; the frame
-is read-only and shared, so the widget keeps a reference to it while the QImage is in use);
-scaling happens once, as it is painted. While the camera has no picture (opening, lost) the
+The picture is the camera's newest frame, painted at the widget's size keeping its aspect. A
+frame is turned into B, G, R, 255 only when it is painted (a newer one often replaces it first),
+since Qt scales 32-bit pictures in its fast path (a 640×480 frame into a dock tile: 0.3 ms
+against RGB888's 1.2); scaling happens once, as it is painted. While the camera has no picture (opening, lost) the
 widget shows why in words, and never the last picture: a camera that is gone must not look live.
 """
 
 from __future__ import annotations
 
+import cv2
 from PySide6.QtCore import QRectF, Qt, Signal
 from PySide6.QtGui import QColor, QImage, QPainter
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QSizePolicy, QVBoxLayout, QWidget
@@ -36,8 +37,10 @@ class CameraPicture(QWidget):
         super().__init__(parent)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
         self.setMinimumSize(160, 120)  # a laptop's dock column holds two, one above the other
+        self.setAttribute(Qt.WidgetAttribute.WA_OpaquePaintEvent)  # paints every pixel itself
         self.frame: CameraFrame | None = None
         self._image: QImage | None = None
+        self._pixels = None  # the buffer behind _image, which does not own it
         self.message = "opening…"
         self.error = False
         self.painted_frames = 0
@@ -46,27 +49,32 @@ class CameraPicture(QWidget):
         """Show `frame` at the next paint (a newer one before then replaces it: never a queue)."""
         if frame is self.frame:
             return
-        image = frame.image
-        self.frame = frame  # keeps the pixels alive under the QImage, which does not own them
-        self._image = QImage(image.data, frame.width, frame.height, image.strides[0],
-                             QImage.Format.Format_RGB888)
+        self.frame = frame
+        self._image = None  # made from the frame when it is painted
         self.update()
+
+    def _frame_image(self) -> QImage | None:
+        if self._image is None and self.frame is not None:
+            self._pixels = cv2.cvtColor(self.frame.image, cv2.COLOR_RGB2BGRA)
+            self._image = QImage(self._pixels.data, self.frame.width, self.frame.height, self._pixels.strides[0],
+                                 QImage.Format.Format_RGB32)
+        return self._image
 
     def show_message(self, text: str, error: bool = False) -> None:
         """No picture: `text` instead (and the last picture is gone)."""
         if self.frame is None and text == self.message and error == self.error:
             return
-        self.frame, self._image = None, None
+        self.frame, self._image, self._pixels = None, None, None
         self.message, self.error = text, error
         self.update()
 
     def paintEvent(self, _event) -> None:
         painter = QPainter(self)
         painter.fillRect(self.rect(), BACKGROUND)
-        if self._image is not None:
+        image = self._frame_image()
+        if image is not None:
             painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
-            painter.drawImage(fitted(self.width(), self.height(), self._image.width(), self._image.height()),
-                              self._image)
+            painter.drawImage(fitted(self.width(), self.height(), image.width(), image.height()), image)
             self.painted_frames += 1
         else:
             painter.setPen(ERROR_TEXT if self.error else TEXT)

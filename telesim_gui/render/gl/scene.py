@@ -1,5 +1,8 @@
 """The PyBullet world drawn with moderngl: one vertex buffer per shape, poses read every frame.
 
+Opaque shapes of one link in one colour are drawn as one merged vertex array (gl/batches.py):
+the overlays' lines are ~180 small boxes, and a draw call each was a third of a frame.
+
 PyBullet stays the one description of the scene. Every frame reads each body's link frames and
 visual shape data (0.6 ms for Baxter with all overlays), so colour changes, hidden overlays
 (alpha 0) and moved bodies show without any message; a body added later (an overlay, the ghost
@@ -14,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesim_gui.core.twin.bullet import p
+from telesim_gui.render.gl.batches import ShapeBatches
 from telesim_gui.render.gl.context import create_context, gl_name
 from telesim_gui.render.gl.lighting import BACKGROUND, FRAGMENT_SHADER, VERTEX_SHADER, lights_for
 from telesim_gui.render.gl.meshes import ROBOT_TRIANGLE_BUDGET, TriangleMesh, load_body_meshes
@@ -46,6 +50,12 @@ def _signature(data) -> tuple:
     return tuple(s[1:7] for s in data)
 
 
+def _release_array(vao) -> None:
+    vao.release()
+    for buffer in vao.extra:
+        buffer.release()
+
+
 class GLScene:
     """Draws the world of PyBullet client `cid`. MeshUnavailable or a moderngl error if it cannot."""
 
@@ -56,7 +66,9 @@ class GLScene:
         self.gl_name = gl_name(info["GL_VENDOR"], info["GL_RENDERER"])
         self.program = self.ctx.program(vertex_shader=VERTEX_SHADER, fragment_shader=FRAGMENT_SHADER)
         self.buffers: dict[tuple, object] = {}  # shape key -> vertex array (shared by bodies)
+        self.meshes: dict[tuple, TriangleMesh] = {}  # shape key -> its triangles, for batches
         self.triangles: dict[tuple, int] = {}
+        self.batches = ShapeBatches(self._vertex_array, _release_array)
         self.targets: dict[tuple[int, int], object] = {}
         self.bodies: dict[int, _Body] = {}
         self.body_count = -1
@@ -86,12 +98,14 @@ class GLScene:
         ids = [p.getBodyUniqueId(i, physicsClientId=self.cid) for i in range(count)]
         for gone in set(self.bodies) - set(ids):
             del self.bodies[gone]
+            self.batches.forget(gone)
         for body in ids:
             if body not in self.bodies:
                 self._add_body(body, p.getVisualShapeData(body, physicsClientId=self.cid))
         self.body_count = count
 
     def _add_body(self, body: int, data) -> None:
+        self.batches.forget(body)  # (built again: its merged arrays may hold shapes now gone)
         meshes = [s[4].decode() for s in data if s[2] == p.GEOM_MESH and s[4]]
         loaded = load_body_meshes(meshes, self.budget) if meshes else None
         shapes = []
@@ -111,6 +125,24 @@ class GLScene:
         inertial = pose_matrices(np.array([info[3]]), np.array([info[4]]))[0]
         self.bodies[body] = _Body(body, np.linalg.inv(inertial), shapes, _signature(data),
                                   drawn, loaded.source_triangles if loaded else 0)
+        self._move_fixed_to_base(self.bodies[body])
+
+    def _move_fixed_to_base(self, body: _Body) -> None:
+        """Shapes of links fixed to the base (an overlay's parts, a flange) are given in the
+        base's frame, so they batch with the base's shapes and need no link frame each frame."""
+        fixed: set[int] = set()
+        for joint in range(p.getNumJoints(body.id, physicsClientId=self.cid)):  # parents come first
+            info = p.getJointInfo(body.id, joint, physicsClientId=self.cid)
+            if info[2] == p.JOINT_FIXED and (info[16] == -1 or info[16] in fixed):
+                fixed.add(joint)  # (a link's index is its joint's)
+        moved = [shape for shape in body.shapes if shape.link in fixed]
+        if not moved:
+            return
+        frames = self._link_frames(body, {shape.link for shape in moved})
+        to_base = np.linalg.inv(frames[-1])
+        for shape in moved:
+            shape.local = to_base @ frames[shape.link] @ shape.local
+            shape.link = -1
 
     @staticmethod
     def _primitive(geom: int, dims) -> TriangleMesh | None:
@@ -118,12 +150,18 @@ class GLScene:
         return None if mesh is None else TriangleMesh.from_trimesh(mesh)
 
     def _upload(self, key: tuple, mesh: TriangleMesh) -> None:
+        self.buffers[key] = self._vertex_array(mesh)
+        self.meshes[key] = mesh
+        self.triangles[key] = mesh.triangles
+
+    def _vertex_array(self, mesh: TriangleMesh):
         interleaved = np.hstack([mesh.vertices, mesh.normals]).astype("f4")
         vbo = self.ctx.buffer(interleaved.tobytes())
         ibo = self.ctx.buffer(mesh.faces.astype("u4").tobytes())
-        self.buffers[key] = self.ctx.vertex_array(
+        vao = self.ctx.vertex_array(
             self.program, [(vbo, "3f 3f", "in_position", "in_normal")], ibo, index_element_size=4)
-        self.triangles[key] = mesh.triangles
+        vao.extra = (vbo, ibo)  # released with it (a merged batch can be dropped)
+        return vao
 
     # --- a frame -------------------------------------------------------------------------------
     def _draw_list(self) -> list[tuple[np.ndarray, tuple, object]]:
@@ -139,8 +177,18 @@ class GLScene:
             if not visible:
                 continue  # hidden overlays: no pose to read
             frames = self._link_frames(body, {shape.link for shape, _ in visible})
+            groups: dict[tuple, list[_Shape]] = {}
             for shape, rgba in visible:
-                items.append((frames[shape.link] @ shape.local, rgba, self.buffers[shape.key]))
+                if rgba[3] < 1.0:  # translucent: drawn alone, to be sorted back to front
+                    items.append((frames[shape.link] @ shape.local, rgba, self.buffers[shape.key]))
+                else:
+                    groups.setdefault((shape.link, tuple(rgba)), []).append(shape)
+            for (link, rgba), shapes in groups.items():
+                if len(shapes) == 1:
+                    items.append((frames[link] @ shapes[0].local, rgba, self.buffers[shapes[0].key]))
+                else:
+                    parts = [(shape.index, self.meshes[shape.key], shape.local) for shape in shapes]
+                    items.append((frames[link], rgba, self.batches.array(body.id, link, rgba, parts)))
         return items
 
     def _link_frames(self, body: _Body, links: set[int]) -> dict[int, np.ndarray]:
@@ -213,6 +261,7 @@ class GLScene:
             vao.render()
 
     def release(self) -> None:
+        self.batches.clear()
         for target in self.targets.values():
             target.release()
         self.targets.clear()
