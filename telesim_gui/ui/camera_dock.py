@@ -1,8 +1,9 @@
 """The Cameras dock: a live view of each camera of the study (its front and side views), each
 labelled with its source, frame rate and dropped frames, and a line to add one by its spec.
 
-Only the newest frame of each camera is painted, on a timer of the window's own (~30 Hz), from
-the GUI thread: the cameras capture on threads of theirs and the dock takes their latest frame,
+Only the newest frame of each camera is painted, from the GUI thread, along with each new frame
+of the twin view while the twin view has them (one repaint and one flush to the screen for
+both: separate ones cost the 2-core PC frames of the twin view), else on a timer (~30 Hz): the cameras capture on threads of theirs and the dock takes their latest frame,
 which never waits, so a slow or stalled camera never slows the window, and a window busy
 elsewhere skips frames rather than queueing them (they count as dropped). Cameras open and close
 on threads of their own (core/devices/camera/camera_set.py). Nothing is painted while the dock
@@ -14,6 +15,8 @@ specs it holds are remembered in the app's settings (AppSettings.cameras).
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Callable, Iterable
 
 from PySide6.QtCore import Qt, QTimer
@@ -32,6 +35,7 @@ from telesim_gui.core.devices.camera.camera_set import CameraSet
 from telesim_gui.ui.camera_tile import CameraTile
 
 PAINT_MS = 33  # ~30 Hz: as fast as the cameras a study uses
+ALONG_S = 0.1  # the twin view took a frame this recently: paint with its frames, not on the timer
 STATUS_MS = 250
 TOGGLE_KEY = "K"
 SPEC_FORMS = (
@@ -80,7 +84,8 @@ class CameraPanel(QWidget):
         box.addWidget(self.message)
         box.addWidget(self.empty)
         box.addLayout(self.tile_box, 1)
-        self._paint_timer = _timer(self, PAINT_MS, self.paint_newest)
+        self._paint_timer = _timer(self, PAINT_MS, self._paint_on_timer)
+        self._along_at = -math.inf  # when paint_along() last ran (monotonic)
         self._status_timer = _timer(self, STATUS_MS, self.show_status)
 
     # --- which cameras ------------------------------------------------------------------------
@@ -139,6 +144,16 @@ class CameraPanel(QWidget):
             elif tile.picture.frame is not None:
                 tile.picture.show_message("no picture")
 
+    def paint_along(self) -> None:
+        """The twin view took a frame: paint the newest pictures in the same repaint."""
+        if self._paint_timer.isActive():  # (shown: hidden, nothing is painted)
+            self._along_at = time.monotonic()
+            self.paint_newest()
+
+    def _paint_on_timer(self) -> None:
+        if time.monotonic() - self._along_at > ALONG_S:  # the twin view is still or gone
+            self.paint_newest()
+
     def show_status(self) -> None:
         for spec, tile in self.tiles.items():
             report = self.cameras.report(spec)
@@ -192,6 +207,7 @@ class CameraDock(QDockWidget):
         self.window_ = window
         self.panel = CameraPanel(on_changed=self._remember)
         self.setWidget(self.panel)
+        window.twin_view.frame_taken.connect(self.panel.paint_along)
         window.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self)
         beside = window.docks.docks.get("study") or window.docks.docks.get("safety")
         if beside is not None:

@@ -55,6 +55,9 @@ def render_size(width: int, height: int, pixels: int) -> tuple[int, int]:
 
 class TwinView(QWidget):
     frame_painted = Signal(int)  # sequence number of the frame just painted
+    # A new frame was taken and will be painted at the next repaint: what else repaints on it
+    # (the camera tiles) joins the same repaint, one flush to the screen instead of several.
+    frame_taken = Signal()
     camera_changed = Signal(CameraView)  # after every orbit, pan, zoom or set_view
     # Ctrl+left-drag: the world point (numpy xyz) under the mouse on the drag plane.
     target_drag_started = Signal(object)
@@ -258,6 +261,7 @@ class TwinView(QWidget):
         h, w, _ = rgb.shape
         self._image = QImage(self._pixels.data, w, h, 4 * w, QImage.Format.Format_RGB32)
         self.update()
+        self.frame_taken.emit()
 
     def paintEvent(self, _event) -> None:
         painter = QPainter(self)

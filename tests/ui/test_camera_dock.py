@@ -193,3 +193,28 @@ def test_a_camera_that_cannot_open_offers_a_retry(panel, qtbot, tmp_path):
     qtbot.mouseClick(tile.retry_button, Qt.MouseButton.LeftButton)
     assert set(shown_numbers(qtbot, tile, 2)) <= set(range(900, 910))
     assert not tile.retry_button.isVisible()
+
+
+def test_the_tiles_repaint_with_the_twin_views_frames_while_it_has_them(panel, qtbot, tmp_path, monkeypatch):
+    """One repaint for the twin view's new frame and the cameras' pictures: the tiles take their
+    cameras' newest frames when the twin view takes one, and the dock's own timer paints only
+    while the twin view has none (still, or gone)."""
+    from telesim_gui.ui import camera_dock
+
+    spec = f"camera:file={write_video(tmp_path / 'along.avi', 30)}"
+    panel.add(spec)
+    qtbot.waitUntil(lambda: panel.cameras.latest(spec) is not None, timeout=WAIT_MS)
+    paints: list[str] = []
+    monkeypatch.setattr(panel, "paint_newest", lambda: paints.append("painted"))
+    monkeypatch.setattr(camera_dock, "ALONG_S", 3600.0)  # "recently" for as long as the test runs
+    for _ in range(3):
+        panel.paint_along()
+    assert paints == ["painted"] * 3, "each frame of the twin view paints the tiles with it"
+    qtbot.wait(5 * camera_dock.PAINT_MS)
+    assert len(paints) == 3, "the timer painted between the twin view's frames: two repaints"
+    panel._along_at = -float("inf")  # the twin view stopped taking frames
+    qtbot.waitUntil(lambda: len(paints) > 3, timeout=WAIT_MS)
+    panel.hide()
+    before = len(paints)
+    panel.paint_along()
+    assert len(paints) == before, "a hidden dock paints nothing"
