@@ -69,7 +69,8 @@ def steps(window) -> list[str]:
     return [f"<b>{engage}</b> (Engage in the toolbar): the virtual controller's hand drives the arm;"
             f" {engage} again lets go and the arm holds.",
             "<b>Arrows</b> move the hand on the table, <b>PgUp/PgDn</b> up and down, <b>[ ]</b> and"
-            " <b>; '</b> turn it, <b>G</b> grips. Or Ctrl+drag the hand in the view.",
+            " <b>; '</b> turn it, <b>G</b> grips. Or Ctrl+drag the hand in the view. <b>A</b> held"
+            " near a cube: the twin finishes the grasp (if the Assistance box or the study allows it).",
             f"<b>{estop}</b>: E-stop, every output stops. {reset} resets it; then engage again to move.",
             "Drag to turn the camera, right-drag to pan, the wheel zooms. <b>F1</b> or <b>?</b> lists every key."]
 

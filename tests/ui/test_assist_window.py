@@ -81,6 +81,7 @@ def test_the_overlay_and_the_status_line_follow_the_twins_help(qtbot, window):
                     timeout=WAIT_MS)
     window.engage_action.trigger()
     qtbot.waitUntil(lambda: not c.status().engaged, timeout=WAIT_MS)
+    qtbot.waitUntil(lambda: box.message.text() == "", timeout=WAIT_MS)  # disengaged: the refusal is old
     box.choose("direct")
     qtbot.waitUntil(lambda: c.assist_state.mode == "direct" and window.assist.label.text() == "", timeout=WAIT_MS)
 

@@ -31,7 +31,8 @@ def test_the_card_shows_on_the_first_start_hides_when_engaged_and_takes_no_keys(
     card = win.first_run
     qtbot.waitUntil(card.isVisible, timeout=5000)
     text = card.text.text()
-    for words in ("Engage", "Space or Esc", "E-stop", "Ctrl+R", "target", "safety planes", "workspace", "F1"):
+    for words in ("Engage", "Space or Esc", "E-stop", "Ctrl+R", "target", "safety planes", "workspace", "F1",
+                  "<b>A</b> held"):
         assert words in text, words
     assert card.geometry().right() < win.twin_view.width()  # inside the view, not cut off
     for widget in (card, *card.findChildren(QWidget)):

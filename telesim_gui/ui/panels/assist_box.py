@@ -25,6 +25,7 @@ class AssistBox(QGroupBox):
         self.controller = controller
         self.locked = ""  # why the box may not change the mode now ("": it may)
         self.waiting = False
+        self.refused = False  # the message is the pipeline's refusal of the last choice
         self.combo = QComboBox()
         self.combo.setObjectName("assist-mode")
         for mode, text in MODES:
@@ -56,12 +57,18 @@ class AssistBox(QGroupBox):
                 return
             self.waiting = False
             self.message.setText(problem or "")
+            self.refused = bool(problem)
             self.poll()
 
         submit(self.controller, Post(SetAssistance(Assistance(mode=mode))), lambda _v: answered(None), answered)
 
     def poll(self) -> None:
         c = self.controller
+        if self.refused and not gone(c) and not c.status().engaged:
+            # A mode is refused while engaged; disengaged, the refusal is old news and would
+            # read as if the box still could not change the mode.
+            self.refused = False
+            self.message.setText("")
         if not self.waiting:
             index = self.combo.findData(c.assist_state.mode)
             if index >= 0 and index != self.combo.currentIndex():
