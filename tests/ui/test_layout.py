@@ -306,3 +306,12 @@ def test_the_second_view_is_drawn_at_its_docks_aspect(laptop, qtbot):
         assert w / h == pytest.approx(view.width() / view.height(), rel=0.03)
     finally:
         laptop.second_view_action.trigger()
+
+
+def test_the_assistance_box_shows_without_scrolling(laptop, qapp):
+    dock = _raised(qapp, laptop, "connection")
+    box = dock.findChild(QWidget, "assist-box")
+    assert box is not None and box.isVisible()
+    top_left = box.mapTo(dock, QPoint(0, 0))
+    assert dock.rect().contains(QRect(top_left, box.size())), \
+        f"the Assistance box {QRect(top_left, box.size())} is outside its dock {dock.rect()}: scrolled away"

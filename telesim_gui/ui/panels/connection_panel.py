@@ -101,7 +101,9 @@ class ConnectionPanel(QWidget):
         self.waiting: set[str] = set()  # "source", "output", "gripper": a request not yet answered
         self.message = refusal_label("connection-message")
         self.assist_box = AssistBox(controller)  # how the twin helps (ui/panels/assist_box.py)
-        stack_top_down(self, self._source_group(), self._output_group(), self.assist_box, self.message)
+        # The help with the hand right under the hand's source: at the bottom, a 768-pixel
+        # screen left it below the fold, and an experimenter looking for it had to scroll.
+        stack_top_down(self, self._source_group(), self.assist_box, self._output_group(), self.message)
         self.timer = start_polling(self, POLL_MS, self.poll)
 
     def stop(self) -> None:
