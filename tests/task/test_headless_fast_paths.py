@@ -54,8 +54,14 @@ class ArrayLimiter(JointLimiter):
         err = q_target - q
         v_fb = np.sign(err) * np.minimum(np.abs(err) / dt, _braking(np.abs(err), FEEDBACK_SHARE * a, dt))
         v_des = np.clip((v_ff + v_fb) * scale, -vmax, vmax)
-        v_des = np.minimum(v_des, _braking(self.upper - q, a, dt))
-        v_des = np.maximum(v_des, -_braking(q - self.lower, a, dt))
+        up, down = _braking(self.upper - q, a, dt), _braking(q - self.lower, a, dt)
+        v_des = np.maximum(np.minimum(v_des, up), -down)
+        # One share of every joint's change of speed, the largest the caps allow (a NaN joint sets none).
+        change = np.abs(v_des - v)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = float(np.min(np.where(change > a * dt, a * dt / change, 1.0)))
+        if share < 1.0:
+            v_des = np.maximum(np.minimum(v + share * (v_des - v), up), -down)
         v_new = np.clip(v_des, v - a * dt, v + a * dt)
         q_new = np.clip(q + v_new * dt, self.lower, self.upper)
         return q_new, (q_new - q) / dt

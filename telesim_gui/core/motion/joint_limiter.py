@@ -1,5 +1,7 @@
 """Per-joint motion limits: position limits with margin, velocity and acceleration caps, and
-braking curves, so the arm slows down near a limit or a target instead of stopping dead.
+braking curves, so the arm slows down near a limit or a target instead of stopping dead. Where
+the caps bind, the joints change speed together (one share of each one's change), so the arm
+keeps to the motion they make together instead of each joint going its own way.
 
 Works in steps of the pipeline period `dt`. The braking bound is the discrete-time one: the
 fastest speed from which decelerating at the cap, one step at a time, stops within a distance.
@@ -78,20 +80,45 @@ class JointLimiter:
 
         The target's own velocity is fed forward, and the gap is closed no faster than it can
         be braked: a target moving within the caps is followed without lag, one moving faster
-        is followed at the caps, and nothing overshoots a limit.
+        is followed at the caps, and nothing overshoots a limit. Where the joints cannot all
+        make their change of speed this period, every joint makes the same share of its own
+        (see _wanted).
         """
-        dt = self.dt
-        # Targets change when a sample arrives (90 Hz from a VR tracker), not every cycle: the
-        # target's velocity is its last change over the time that change took, held between
-        # samples — per cycle it would be a spike then zeros, and the arm would lag behind.
         q_target = np.asarray(q_target, dtype=float)
         target = q_target.tolist()
+        self._feed_forward(q_target, target)
+        q, v = np.asarray(q, dtype=float).tolist(), np.asarray(v, dtype=float).tolist()
+        wanted, share = self._wanted(q, v, target, scale)
+        # Joint by joint on Python floats: for 6 or 7 joints numpy's ~0.5 µs a call is most of
+        # the cost (60 calls a cycle). Comparisons written so that a NaN flows through as
+        # numpy's would.
+        dt = self.dt
+        q_out, v_out = [], []
+        for qi, vi, (v_des, up, down, step, lo, hi) in zip(q, v, wanted, strict=True):
+            if share < 1.0:
+                # The limits' braking curves again: a joint braking for its limit keeps its
+                # whole cap for it, whatever the others need (safety before coordination).
+                v_des = _max(_min(vi + share * (v_des - vi), up), -down)
+            q_new = _clip(qi + _clip(v_des, vi - step, vi + step) * dt, lo, hi)
+            q_out.append(q_new)
+            v_out.append((q_new - qi) / dt)
+        return np.array(q_out), np.array(v_out)
+
+    def _feed_forward(self, q_target: np.ndarray, target: list) -> None:
+        """Update v_ff, the target's velocity fed forward.
+
+        Targets change when a sample arrives (90 Hz from a VR tracker), not every cycle: the
+        target's velocity is its last change over the time that change took, held between
+        samples — per cycle it would be a spike then zeros, and the arm would lag behind."""
+        dt = self.dt
         self.cycles_since_change += 1
         if self.prev_target is None:
             self.v_ff = np.zeros_like(q_target)
         elif target != (prev := self.prev_target.tolist()):  # (a NaN is never equal: a change)
-            # Smoothed over ~20 ms: each new tracker sample also carries its jitter, and fed
-            # forward raw that jitter would become velocity.
+            # Smoothed over ~20 ms: each new tracker sample also carries its jitter. (Measured
+            # against it on a novice's carry: a least-squares line over 60-100 ms or a critically
+            # damped filter of 10-30 ms shook the held cube as hard; slower ones, 80-120 ms,
+            # less, but trailed the figure-8 by 3-5 mm against 1. The shaking was the caps': _wanted.)
             span = self.cycles_since_change * dt
             alpha = float(1.0 - np.exp(-self.cycles_since_change * dt / FEEDFORWARD_TAU_S))
             self.v_ff = np.array([f + alpha * ((t - b) / span - f) for t, b, f in zip(target, prev, self.v_ff.tolist(),
@@ -100,15 +127,23 @@ class JointLimiter:
         elif self.cycles_since_change * dt > FEEDFORWARD_HOLD_S:
             self.v_ff = np.zeros_like(q_target)
         self.prev_target = q_target.copy()
-        # Joint by joint on Python floats: for 6 or 7 joints numpy's ~0.5 µs a call is most of
-        # the cost (60 calls a cycle). The same operations, in the same order, on the same
-        # doubles; comparisons written so that a NaN flows through as numpy's would.
-        q_out, v_out = [], []
-        scale_v, share = self.speed_scale, FEEDBACK_SHARE
-        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
-        for qi, vi, ti, ffi, cap, ai, lo, hi in zip(q.tolist(), v.tolist(), target, self.v_ff.tolist(),
-                                                    self.vmax.tolist(), self.amax.tolist(), self.lower.tolist(),
-                                                    self.upper.tolist(), strict=True):
+
+    def _wanted(self, q: list, v: list, target: list, scale: float) -> tuple[list, float]:
+        """Each joint's wanted speed with the braking bounds of its limits and what step() needs
+        besides, (v_des, up, down, a·dt, lower, upper); and the one share of their changes of
+        speed that keeps every joint within its acceleration cap.
+
+        Coordinated, not clipped joint by joint: where the target needs more acceleration than
+        the caps give (a novice's carry on the UR3 asked its elbow for 11-14 rad/s², its cap
+        8), clipping each joint alone breaks the motion they make together, and the hand swings
+        off the target's path. That swing is what shook cubes out of the T42 (a carry's fitted
+        6.2 m/s² from a target at 2; coordinated, 3.7)."""
+        dt = self.dt
+        scale_v, fb_share = self.speed_scale, FEEDBACK_SHARE
+        wanted, share = [], 1.0
+        for qi, vi, ti, ffi, cap, ai, lo, hi in zip(q, v, target, self.v_ff.tolist(), self.vmax.tolist(),
+                                                    self.amax.tolist(), self.lower.tolist(), self.upper.tolist(),
+                                                    strict=True):
             vmax = cap * scale_v
             ff = _clip(ffi, -vmax, vmax)
             err = ti - qi
@@ -116,17 +151,17 @@ class JointLimiter:
             # The gap closes along a braking curve at half the cap: the other half is left for
             # the target's own acceleration, or a target accelerating near the cap makes the arm
             # overshoot and swing (seen on Baxter, whose caps are 4 rad/s²).
-            v_fb = _sign(err) * _min(gap / dt, _braking(gap, share * ai, dt))
+            v_fb = _sign(err) * _min(gap / dt, _braking(gap, fb_share * ai, dt))
             # `scale` (< 1 inside a plane's slow band) slows the motion itself, not just the caps:
             # a hand moving at a tenth of the caps must slow down near a plane too.
             v_des = _clip((ff + v_fb) * scale, -vmax, vmax)
-            v_des = _min(v_des, _braking(hi - qi, ai, dt))
-            v_des = _max(v_des, -_braking(qi - lo, ai, dt))
-            step = ai * dt
-            q_new = _clip(qi + _clip(v_des, vi - step, vi + step) * dt, lo, hi)
-            q_out.append(q_new)
-            v_out.append((q_new - qi) / dt)
-        return np.array(q_out), np.array(v_out)
+            up, down = _braking(hi - qi, ai, dt), _braking(qi - lo, ai, dt)
+            v_des = _max(_min(v_des, up), -down)
+            change, step = abs(v_des - vi), ai * dt
+            wanted.append((v_des, up, down, step, lo, hi))
+            if change > step and step / change < share:  # (a NaN joint sets no share: it is NaN anyway)
+                share = step / change
+        return wanted, share
 
     def forget_target(self) -> None:
         """The target jumps (re-engaged, another source): do not read its jump as a velocity."""
