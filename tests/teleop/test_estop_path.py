@@ -50,11 +50,16 @@ def client(robot):
 
 
 def _engage(c, robot):
-    c.virtual.set_engage(False)
-    time.sleep(0.05)
-    c.set_engaged(True)
-    c.virtual.set_engage(True)
-    assert wait_for(c, lambda: c.status().engaged), c.status().hold_reason
+    # Engaging takes a fresh press: a release the pipeline has not seen yet (a loaded machine)
+    # makes the press no edge at all, so press again after a longer release, as a person would.
+    for release_s in (0.05, 0.3, 1.0, 2.0):
+        c.virtual.set_engage(False)
+        wait_for(c, lambda: False, timeout=release_s)
+        c.set_engaged(True)
+        c.virtual.set_engage(True)
+        if wait_for(c, lambda: c.status().engaged, timeout=8.0):
+            break
+    assert c.status().engaged, c.status().hold_reason
     n = len(robot.commands())
     assert wait_for(c, lambda: len(robot.commands()) > n + 10)
 

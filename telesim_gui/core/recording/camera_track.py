@@ -116,7 +116,8 @@ class ChunkReader:
         record = self._fh.read(int(self.chunks.length[row]))
         self.chunks_read += 1
         try:
-            if record[0] != Opcode.CHUNK:
+            if record[0] != Opcode.CHUNK:  # the summary points at a chunk: this one is damaged
+                self.damaged_chunks += 1
                 return {}
             at = RECORD.size
             _, _, size, crc = CHUNK_HEAD.unpack_from(record, at)
