@@ -18,13 +18,16 @@ def cli(*args, timeout=300):
 
 
 def _spinners() -> int:
+    """This process's busy children (others on a shared machine may run their own benches)."""
     count = 0
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
             try:
-                if (entry / "cmdline").read_bytes().endswith(b"-c\x00while True:\n    pass\n\x00"):
+                parent = int((entry / "stat").read_text().rpartition(")")[2].split()[1])
+                if parent == os.getpid() and (entry / "cmdline").read_bytes().endswith(
+                        b"-c\x00while True:\n    pass\n\x00"):
                     count += 1
-            except OSError:
+            except (OSError, ValueError, IndexError):
                 continue
     return count
 
