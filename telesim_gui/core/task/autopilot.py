@@ -22,8 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from telesim_gui.core.task.autopilot_assist import ASSIST_WAIT_S, AssistWatch, HandOffset
+from telesim_gui.core.task.autopilot_tower import heading, standing
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.task.operator_model import HumanOperator, OperatorModel, Reach
+from telesim_gui.core.task.operator_placing import CARRY_IN, LEAVE, SET_DOWN
 from telesim_gui.core.twin.transforms import angle_between, quat_slerp, quat_to_matrix
 
 HAND_SPEED = 0.25  # m/s: a careful operator's pace
@@ -60,6 +62,10 @@ class _Step:
     fallback: tuple[_Step, ...] = ()  # assist: what to do oneself if the twin does not
     near: str = ""  # move: ends early once the assist can start for this cube (_in_reach)
     rest: np.ndarray | None = None  # … held: once it is that near where it will rest on the tower
+    purpose: str = ""  # move: what the reach is for, told to the operator (Reach.purpose)
+    level: int = 0  # a set-down move: the tower level it sets the cube on
+    toward: np.ndarray | None = None  # a leave move: where the hand goes after it (Reach.toward)
+    room: float = 0.0  # carry-in and set-down moves: how far below the goal the held cube meets the table
 
 
 def _min_jerk(s: float) -> float:
@@ -167,9 +173,12 @@ class TowerAutopilot:
             self._skipped = False
             self._steps += [_Step("wait", seconds=1.0), *mark, _Step("reset"), _Step("wait", seconds=0.5)]
             return
-        level, name = self._level, self.order[self._level]
+        name = self.order[self._level]
         self._level += 1
         pos, orn = self.cube_pose(name)
+        # Set on the tower as it stands, as a person looking at it would: after a drop, or a cube
+        # knocked off, the count of cubes taken is not the tower's height (it let go in the air).
+        level = self.standing(name)
         place = np.array([*task.target.xy, task.table.top_z + size / 2 + level * size + RELEASE_GAP_M])
         plan = self.planner.plan(self.arm_q(), pos, _yaw_of(orn), place, CLEARANCE_M)
         if plan is None:
@@ -177,8 +186,12 @@ class TowerAutopilot:
             self._skipped = True
             return
         way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
+        toward = heading(self.task, self.order, self._level, self.cube_pose)
+        # How high above the table the held cube's bottom is where it is let go, and over the tower.
+        rest = level * size + RELEASE_GAP_M
+        rooms = (rest, rest + float(way["over tower"][0][2] - way["release"][0][2]))
         if self.assistance == "assisted_grasp":
-            self._steps += self._assisted_steps(way, name, place)
+            self._steps += self._assisted_steps(way, name, place, level, toward, rooms)
             return
         self._steps += [
             _Step("move", way["above cube"]),
@@ -187,31 +200,36 @@ class TowerAutopilot:
             _Step("wait", seconds=0.2),
             _Step("mark", mark="pick", cube=name),
             _Step("move", way["lift"]),
-            _Step("move", way["over tower"]),
-            _Step("move", way["release"]),
+            _Step("move", way["over tower"], purpose=CARRY_IN, room=rooms[1]),
+            _Step("move", way["release"], cube=name, purpose=SET_DOWN, level=level, room=rooms[0]),
             _Step("grip", grip=0.0, seconds=GRIP_OPEN_S),
             _Step("wait", seconds=0.3),
             _Step("mark", mark="place", cube=name),
-            _Step("move", way["retreat"]),
+            _Step("move", way["retreat"], purpose=LEAVE, toward=toward),
         ]
 
     @staticmethod
-    def _assisted_steps(way, name: str, rest: np.ndarray) -> list[_Step]:
+    def _assisted_steps(way, name: str, rest: np.ndarray, level: int, toward: np.ndarray,
+                        rooms: tuple[float, float]) -> list[_Step]:
         """Above the cube, the twin grasps; over the tower, the twin places; each with the
         operator's own steps to fall back on (autopilot_assist.py has the rule)."""
         grasp = (_Step("move", way["grasp"]), _Step("grip", grip=1.0, seconds=GRIP_CLOSE_S), _Step("wait", seconds=0.2))
-        release = (_Step("move", way["release"]), _Step("grip", grip=0.0, seconds=GRIP_OPEN_S),
-                   _Step("wait", seconds=0.3))
+        release = (_Step("move", way["release"], cube=name, purpose=SET_DOWN, level=level, room=rooms[0]),
+                   _Step("grip", grip=0.0, seconds=GRIP_OPEN_S), _Step("wait", seconds=0.3))
         return [
             _Step("move", way["above cube"], near=name),
             _Step("assist", grip=1.0, cube=name, fallback=grasp),
             _Step("mark", mark="pick", cube=name),
             _Step("move", way["lift"]),
-            _Step("move", way["over tower"], near=name, rest=rest),
+            _Step("move", way["over tower"], near=name, rest=rest, purpose=CARRY_IN, room=rooms[1]),
             _Step("assist", grip=0.0, cube=name, fallback=release),
             _Step("mark", mark="place", cube=name),
-            _Step("move", way["retreat"]),
+            _Step("move", way["retreat"], purpose=LEAVE, toward=toward),
         ]
+
+    def standing(self, carried: str = "") -> int:
+        """How many cubes stand stacked on the target now (autopilot_tower.py), `carried` left out."""
+        return standing(self.task, self.order, self.cube_pose, carried)
 
     # --- running ------------------------------------------------------------------------------------
     def update(self, t: float, tcp: tuple[np.ndarray, np.ndarray], *, allowed: bool = True,
@@ -277,6 +295,8 @@ class TowerAutopilot:
             self._watch = AssistWatch()
         self._from = (self.state.hand[0].copy(), self.state.hand[1].copy())
         self._grip_from = self.state.grip
+        if step.kind == "move" and step.purpose == SET_DOWN:
+            self._reaim(step)
         if step.kind == "move":
             dist = float(np.linalg.norm(step.pose[0] - self._from[0]))
             turn = angle_between(self._from[1], step.pose[1])
@@ -285,7 +305,21 @@ class TowerAutopilot:
             # below a straight descent onto the tower while the arm caught up.
             self._duration = max(dist / HAND_SPEED, turn / TURN_SPEED, 0.3,
                                  np.sqrt(MIN_JERK_PEAK * dist / HAND_ACCEL), np.sqrt(MIN_JERK_PEAK * turn / TURN_ACCEL))
-            self.reach = Reach(self._from[0].copy(), step.pose[0].copy(), t, self._duration)
+            self.reach = Reach(self._from[0].copy(), step.pose[0].copy(), t, self._duration, step.purpose,
+                               self._grip_after(), step.toward, step.room)
+
+    def _reaim(self, step: _Step) -> None:
+        """Over the tower, look again: a cube below knocked off since the plan, the cube is set
+        down that much lower (never higher: the way in was planned to clear the planned height)."""
+        lower = step.level - self.standing(step.cube)
+        if lower > 0:
+            step.pose = (step.pose[0] - np.array([0.0, 0.0, lower * self.task.cube_size]), step.pose[1])
+            step.level, step.room = step.level - lower, step.room - lower * self.task.cube_size
+
+    def _grip_after(self) -> tuple[float, float] | None:
+        """The grip change that follows the move begun (grip, seconds), or None."""
+        following = self._steps[0] if self._steps else None
+        return (following.grip, following.seconds) if following is not None and following.kind == "grip" else None
 
     def _advance(self, t: float, tcp) -> bool:
         """Play the current step at time t; True once it is over."""

@@ -6,7 +6,8 @@ The rules, per cube:
 - after a picked cube is let go, it is judged once it has settled (or at once if it falls off
   the table): **place** if it rests flat on the target square (at most `OVERHANG` of its side
   past the square's edge), or squarely on top of the tower (at most `OVERHANG` past the cube
-  below), else **drop**. Caught again before it settles, it is still the same pick;
+  below, along either of that cube's faces, in the table plane, the cube below as it stands
+  then), else **drop**. Caught again before it settles, it is still the same pick;
 - **collapse**: a cube of the tower that was not picked off it leaves its place (half a cube
   down, or half a cube sideways). Cubes that fall within `COLLAPSE_GROUP_S` of each other are
   one collapse; a cube pulled out from under others is a pick, and the cubes above then fall;
@@ -94,7 +95,7 @@ class TaskEventDetector:
         up_in_cube = quat_to_matrix(c.orientation).T @ np.array([0.0, 0.0, 1.0])
         return float(np.max(np.abs(up_in_cube))) >= FLAT_COS
 
-    def _fits_on_tower(self, c: CubeState) -> bool:
+    def _fits_on_tower(self, c: CubeState, states: dict[str, CubeState]) -> bool:
         level = len(self.placed)
         if level >= len(self.tracks) or abs(c.position[2] - self._level_z(level)) > 0.3 * self.size:
             return False
@@ -104,7 +105,18 @@ class TaskEventDetector:
         if level == 0:
             reach = (self.task.target_size - self.size) / 2 + OVERHANG * self.size
             return bool(np.all(np.abs(xy - self.target) <= reach))
-        return bool(np.linalg.norm(xy - np.array(self.placed[-1].xy)) <= OVERHANG * self.size)
+        return self._overhang(c, states[self.placed[-1].name]) <= OVERHANG * self.size
+
+    @staticmethod
+    def _overhang(c: CubeState, below: CubeState) -> float:
+        """How far `c` sticks out past the cube below (m): its centre's offset from that cube's,
+        in the table plane, along whichever of the cube below's two level faces' normals it is
+        largest. Along the faces, not as a distance: a cube 10 mm off along both faces hangs
+        10 mm past each, not 14 (and the target square is judged so too)."""
+        offset = np.array([c.position[0] - below.position[0], c.position[1] - below.position[1]])
+        axes = quat_to_matrix(below.orientation)
+        level = sorted(range(3), key=lambda i: abs(axes[2, i]))[:2]  # the two most nearly horizontal
+        return max(abs(float(offset @ (axes[:2, i] / max(np.linalg.norm(axes[:2, i]), 1e-12)))) for i in level)
 
     def _still_in_place(self, entry: _Placed, c: CubeState) -> bool:
         if c.position[2] < self._level_z(entry.level) - MOVED * self.size:
@@ -116,11 +128,11 @@ class TaskEventDetector:
         states = {c.name: c for c in cubes}
         events: list[TaskEvent] = []
         for c in cubes:
-            events += self._follow(t, c)
+            events += self._follow(t, c, states)
         events += self._check_tower(t, states)
         return events
 
-    def _follow(self, t: float, c: CubeState) -> list[TaskEvent]:
+    def _follow(self, t: float, c: CubeState, states: dict[str, CubeState]) -> list[TaskEvent]:
         tr = self.tracks[c.name]
         out = []
         if c.held and not tr.held:  # taken (or caught again in the air)
@@ -136,10 +148,10 @@ class TaskEventDetector:
             self.placed = [entry for entry in self.placed if entry.name != c.name]
             out.append(TaskEvent("pick", t, c.name))
         if tr.released_at is not None:
-            out += self._judge(t, c, tr)
+            out += self._judge(t, c, tr, states)
         return out
 
-    def _judge(self, t: float, c: CubeState, tr: _Track) -> list[TaskEvent]:
+    def _judge(self, t: float, c: CubeState, tr: _Track, states: dict[str, CubeState]) -> list[TaskEvent]:
         if c.position[2] < self.top - self.size:  # off the table: no need to wait
             tr.picked, tr.released_at = False, None
             return [TaskEvent("drop", t, c.name)]
@@ -151,7 +163,7 @@ class TaskEventDetector:
         if t - tr.still_since < SETTLE_S:
             return []
         tr.picked, tr.released_at = False, None
-        if self._fits_on_tower(c):
+        if self._fits_on_tower(c, states):
             self.placed.append(_Placed(c.name, len(self.placed), (c.position[0], c.position[1])))
             return [TaskEvent("place", t, c.name)]
         return [TaskEvent("drop", t, c.name)]

@@ -29,6 +29,10 @@ parameter in `OperatorModel` (docs/assistance.md, "A simulated operator", has th
 - the person (`person_spread`): people differ, so a seed draws a person as well as their noise:
   their tremor amplitude and their depth bias are the model's × a lognormal factor each
   (exp(`person_spread` × a normal draw)); `HumanOperator.person` is the model they play with.
+- bringing in, setting down and leaving (`carry_low_m`, `place_scatter_per_m`, `release_lead_s`,
+  `leave_drift_m`): a cube carried in over its place lower than the script does, set down off
+  the tower's top by more the higher it is, the grip opened before the hand has stopped, the hand
+  heading off as it lifts away (operator_placing.py).
 
 Deterministic for a seed: one numpy Generator per effect (and one for the person), all spawned
 from `seed`, so changing one effect's rate does not reshuffle another's draws. With every effect
@@ -45,6 +49,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from telesim_gui.core.task.operator_placing import PlacingHabits
 from telesim_gui.core.twin.transforms import quat_slerp
 
 TREMOR_COMPONENTS = 6  # sinusoids per axis: enough for noise that does not look periodic
@@ -52,6 +57,7 @@ TREMOR_ONSET_S = 0.5  # tremor fades in from each engage: the clutch binds exact
 MAX_GRIP_LATE_S = 1.5  # a late grip later than this is a different mistake (a pause covers it)
 KEEP_S = 0.5  # the delay line keeps this much history beyond what any lookup needs
 SAME_PLACE_M = 0.01  # a reach's goal this near the last one's is the same place, judged once
+CARRY_LOW_MAX_M = 0.1  # a cube carried in more than this below the script's is another mistake
 
 
 @dataclass(frozen=True)
@@ -74,6 +80,13 @@ class OperatorModel:
     grip_lag_spread_s: float = 0.0
     pace: float = 1.0
     person_spread: float = 0.0
+    release_lead_s: float = 0.0
+    release_lead_spread_s: float = 0.0
+    leave_drift_m: float = 0.0
+    leave_drift_spread_m: float = 0.0
+    carry_low_m: float = 0.0
+    carry_low_spread_m: float = 0.0
+    place_scatter_per_m: float = 0.0
     seed: int = 0
 
     def __post_init__(self):
@@ -92,6 +105,13 @@ def _problem(m: OperatorModel) -> str:
         (0.0 <= m.reaction_s <= 2.0, "reaction_s must be between 0 and 2 s"),
         (min(m.tremor_m, m.overshoot_spread, m.grip_lag_spread_s, m.bias_spread_per_m) >= 0.0,
          "tremor_m, overshoot_spread, grip_lag_spread_s and bias_spread_per_m must not be negative"),
+        (0.0 <= m.release_lead_s <= 2.0 and m.release_lead_spread_s >= 0.0,
+         "release_lead_s must be between 0 and 2 s and release_lead_spread_s not negative"),
+        (abs(m.leave_drift_m) <= 0.1 and m.leave_drift_spread_m >= 0.0,
+         "leave_drift_m must be within ±0.1 m and leave_drift_spread_m not negative"),
+        (abs(m.carry_low_m) <= CARRY_LOW_MAX_M and m.carry_low_spread_m >= 0.0,
+         "carry_low_m must be within ±0.1 m and carry_low_spread_m not negative"),
+        (0.0 <= m.place_scatter_per_m <= 1.0, "place_scatter_per_m must be between 0 and 1 (m per m of height)"),
         (0.0 <= m.person_spread <= 1.0, "person_spread must be between 0 and 1 (the sd of a log factor)"),
         (m.tremor_hz > 0.0 and 0.0 <= m.tremor_band < 1.0, "tremor_hz must be positive and tremor_band in [0, 1)"),
         (-1.0 < m.overshoot < 1.0, "overshoot must be a fraction of the reach, between -1 and 1"),
@@ -117,22 +137,35 @@ EXPERT = OperatorModel(name="expert")
 #                        not always the same one, and 85 % of Baxter's people built a tower)
 #   pause 1/20 Hz, 1.5 s  stopping to look; pace 0.7: a novice far slower than the script
 #   grip_lag 0.1 ± 0.15 s    the grip closed or opened late, sometimes early
-#   person_spread 0.35   people differ: a seed's tremor and depth bias are its own (Table I's
-#                        sd across participants, 14-19 points, is mostly between people)
+#   person_spread 0.35   people differ: a seed's tremor, depth bias and carry height are its own
+#                        (Table I's sd across participants, 14-19 points, is mostly between people)
+#   carry_low 3.5 ± 2.5 cm  a cube carried in only as high as seems needed, judged by eye: 1 cm over
+#                        the tower's top on average (the script keeps 4.4), under it at times, and
+#                        then the held cube shoves the top cube off (Table I's collapses)
+#   place_scatter 12 %   lining a cube up on a taller tower is harder (seen slanting, farther from
+#                        the square on the table): sd 5 mm on the 2nd cube, 10 on the 3rd (Baxter)
+#   release_lead 0.1 ± 0.1 s  the grip opened as the hand arrives, not once it has stopped
+#   leave_drift 2 ± 1.5 cm    lifting away and heading for the next cube at once: the open fingers
+#                        drag the cube let go a few millimetres (operator_placing.py has the four)
 NOVICE = OperatorModel(name="novice", reaction_s=0.3, tremor_m=0.0015, tremor_hz=6.0, tremor_band=0.3,
                        overshoot=0.06, overshoot_spread=0.08, correction_s=0.5, bias_per_m=-0.01,
                        bias_spread_per_m=0.01, pause_rate_hz=1 / 20, pause_s=1.5, grip_lag_s=0.1,
-                       grip_lag_spread_s=0.15, pace=0.7, person_spread=0.35)
+                       grip_lag_spread_s=0.15, pace=0.7, person_spread=0.35, carry_low_m=0.035,
+                       carry_low_spread_m=0.025, place_scatter_per_m=0.12, release_lead_s=0.1,
+                       release_lead_spread_s=0.1, leave_drift_m=0.02, leave_drift_spread_m=0.015)
 PRESETS = {"expert": EXPERT, "novice": NOVICE}
 
 
 def individual(model: OperatorModel, rng: np.random.Generator) -> OperatorModel:
-    """The person a seed draws: the model's tremor amplitude and depth bias, each × its own
-    lognormal factor exp(person_spread × N(0, 1)); the model itself when person_spread is 0."""
+    """The person a seed draws: the model's tremor amplitude, depth bias and carry height below
+    the script's, each × its own lognormal factor exp(person_spread × N(0, 1)); the model itself
+    when person_spread is 0."""
     tremor, bias = np.exp(model.person_spread * rng.standard_normal(2))
+    carry = np.exp(model.person_spread * rng.standard_normal())  # drawn after: the first two as they were
     if model.person_spread == 0.0:
         return model
-    return replace(model, tremor_m=model.tremor_m * float(tremor), bias_per_m=model.bias_per_m * float(bias))
+    return replace(model, tremor_m=model.tremor_m * float(tremor), bias_per_m=model.bias_per_m * float(bias),
+                   carry_low_m=float(np.clip(model.carry_low_m * carry, -CARRY_LOW_MAX_M, CARRY_LOW_MAX_M)))
 
 
 def preset(name: str, seed: int = 0) -> OperatorModel:
@@ -151,6 +184,10 @@ class Reach:
     goal: np.ndarray
     t0: float
     duration: float
+    purpose: str = ""  # operator_placing's CARRY_IN, SET_DOWN or LEAVE, or "": what it is for
+    then_grip: tuple[float, float] | None = None  # the grip change that follows: (grip, seconds)
+    toward: np.ndarray | None = None  # where the hand goes after this reach, if the script knows
+    room: float = 0.0  # how far below the goal what the hand carries would meet the table (0: unknown)
 
 
 def _ease(s: float) -> float:
@@ -232,9 +269,10 @@ class HumanOperator:
         self.model, self.script = model, script
         self.body_xy = np.asarray(body_xy, float)[:2]
         # Spawned children are the same whatever their number: the first four are as they were.
-        tremor_rng, self._reach_rng, self._pause_rng, self._grip_rng, self._depth_rng, person_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(model.seed).spawn(6))
+        (tremor_rng, self._reach_rng, self._pause_rng, self._grip_rng, self._depth_rng, person_rng,
+         *placing_rngs) = (np.random.default_rng(s) for s in np.random.SeedSequence(model.seed).spawn(10))
         self.person = individual(model, person_rng)
+        self.placing = PlacingHabits(self.person, *placing_rngs, body_xy=self.body_xy)
         self.tremor = Tremor(self.person.tremor_m, model.tremor_hz, model.tremor_band, tremor_rng)
         self._judged: tuple[np.ndarray, float] | None = None  # (the place judged, its bias per metre)
         self.line = DelayLine()
@@ -300,6 +338,7 @@ class HumanOperator:
         self._reach, self._over = None, np.zeros(3)
         self._seen = self.script.reach  # a reach from before the release is not a new one after it
         self._next_pause, self._pause_end = np.inf, -np.inf
+        self.placing.clear()
         return replace(ideal, hand=(ideal.hand[0] + self._bias, ideal.hand[1].copy()))
 
     # --- the reach: overshoot, correction and bias ------------------------------------------------------
@@ -316,7 +355,9 @@ class HumanOperator:
             self._seen = self._reach = reach
             frac = m.overshoot + m.overshoot_spread * self._reach_rng.standard_normal()
             self._from = (self._bias.copy(), self._over.copy())  # from wherever the last one left off
-            self._to = (self._bias_at(reach.goal), frac * (np.asarray(reach.goal, float) - np.asarray(reach.start, float)))
+            self._to = (self._bias_at(reach.goal) + self.placing.offset(reach),
+                        frac * (np.asarray(reach.goal, float) - np.asarray(reach.start, float)))
+            self.placing.begin(reach)
         r = self._reach
         if r is None:
             return
@@ -331,7 +372,7 @@ class HumanOperator:
 
     # --- the delay line and the grip's timing ----------------------------------------------------------
     def _push(self, t: float, ideal) -> None:
-        grip = float(ideal.grip)
+        grip = self.placing.grip(self.script_t, float(ideal.grip))
         if self.line.t and grip != self.line.grip[-1]:
             if not self._gripping:  # a change begins: it started at the last steady sample
                 lag = self.model.grip_lag_s + self.model.grip_lag_spread_s * self._grip_rng.standard_normal()

@@ -29,6 +29,13 @@ STILL_SPEED = 0.002  # m/s: a cube slower than this, and
 STILL_SPIN = 0.02  # rad/s slower than this, is at rest
 IDLE_MARGIN_M = 0.05  # the hand this much farther than it can reach touches nothing
 IDLE_CHECK_S = 1 / 60  # a hand at 1 m/s moves 1.7 cm in that time: well inside the margin
+# Cube on cube, the friction of dry wood on wood (0.25–0.5 in engineering tables; foam blocks are
+# about as grippy as the upper end). PyBullet multiplies the two bodies' coefficients, so each
+# cube gets the square root; on the table (0.5, PyBullet's default) that makes 0.35. The scene's
+# 1.0 (twin/scene.py, which draws) made cube on cube 1.0: a tower pushed at its top cube rocked
+# as one block and stood again, and a cube sent off at 0.3 m/s stopped in 0.5 mm where Coulomb's
+# law at 1.0 gives 4.6 and at 0.5 gives 9 (now 8.6; tests/task/test_collapse.py).
+CUBE_ON_CUBE_FRICTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -57,7 +64,8 @@ class TaskPhysics:
             # A still cube must wake when the hand's static bodies are moved into it; and without
             # friction anchors a resting cube creeps ~14 µm/s (measured), 8 mm over a task phase.
             p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING, frictionAnchor=1,
-                             rollingFriction=1e-4, spinningFriction=1e-4, physicsClientId=self.cid)
+                             lateralFriction=math.sqrt(CUBE_ON_CUBE_FRICTION), rollingFriction=1e-4,
+                             spinningFriction=1e-4, physicsClientId=self.cid)
         with quiet():  # meshes PyBullet cannot reload warn per shape; they are left out
             self.hand = HandBodies(self.kin, self.cid)
         self.fk = ArmKinematics(self.kin)  # the TCP (with its offset) of the kinematic world
