@@ -174,7 +174,7 @@ class _Timing:
             self.stamps.popleft()
         # The mean and p99 of 240 draws, every STATS_EVERY frames: a percentile each frame
         # was 2 % of the renderer's time, which the window's frame rate pays for.
-        if self.frames % STATS_EVERY == 1 or STATS_EVERY == 1:
+        if (self.frames - 1) % STATS_EVERY == 0:
             times = np.fromiter(self.times, float)
             self.mean_ms, self.p99_ms = float(times.mean()), float(np.percentile(times, 99))
         ring.publish_stats(self.frames, self.mean_ms, self.p99_ms, len(self.stamps), ms, now)

@@ -22,7 +22,7 @@ from telesim_gui.core.motion.joint_limiter import (
 from telesim_gui.core.twin import transforms
 from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.kinematics import ArmKinematics
-from telesim_gui.core.twin.world import TwinWorld
+from tests.support.twin_world import profile_world
 
 ROBOTS = ["ur3_t42", "baxter"]
 
@@ -127,10 +127,7 @@ def test_the_quaternion_helpers_on_floats_are_the_array_ones():
 
 @pytest.fixture(scope="module", params=ROBOTS)
 def world(request):
-    loaded = load_profile(request.param, deep=False)
-    w = TwinWorld(loaded.profile, loaded.urdf_path)
-    yield w
-    w.close()
+    yield from profile_world(request.param)
 
 
 def test_a_joint_reset_leaves_every_link_frame_as_forward_kinematics_gives_it(world):

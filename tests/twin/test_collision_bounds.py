@@ -61,29 +61,35 @@ def test_joints_moving_both_links_of_a_pair_do_not_count(model):
     assert np.all(model.lever_rows[both_moving] @ first_joint_only == 0.0)
 
 
-def test_a_cycle_asks_only_a_few_distances_while_the_arm_moves(model):
+def test_a_cycle_asks_only_a_few_distances_while_the_arm_moves(model, monkeypatch):
     model.invalidate()
     home = model.kin.home
-    counts = []
-    original = p.getClosestPoints
-    calls = {"n": 0}
+    counts, settled = [], []
+    original, bounded = p.getClosestPoints, model._bounded
+    calls = {"n": 0, "bounded": 0}
 
     def counting(*args, **kwargs):
         calls["n"] += 1
         return original(*args, **kwargs)
 
+    def counting_bounds(i, travel):
+        settles = bounded(i, travel)
+        calls["bounded"] += settles
+        return settles
+
     import telesim_gui.core.twin.collision as collision
 
-    collision.p.getClosestPoints = counting
-    try:
-        for k in range(400):
-            q = home + 0.15 * np.sin(np.arange(len(home)) + k * 0.01)
-            calls["n"] = 0
-            model.check(np.clip(q, model.kin.lower, model.kin.upper))
-            counts.append(calls["n"])
-    finally:
-        collision.p.getClosestPoints = original
-    assert counts[0] >= len(model.items) * 0.5  # the first check measures (nearly) everything
+    monkeypatch.setattr(collision.p, "getClosestPoints", counting)
+    monkeypatch.setattr(model, "_bounded", counting_bounds)
+    for k in range(400):
+        q = home + 0.15 * np.sin(np.arange(len(home)) + k * 0.01)
+        calls["n"] = calls["bounded"] = 0
+        model.check(np.clip(q, model.kin.lower, model.kin.upper))
+        counts.append(calls["n"])
+        settled.append(calls["bounded"])
+    # The first check looks at (nearly) everything: measured, or settled by its bound (most are).
+    assert counts[0] + settled[0] >= len(model.items) * 0.5
+    assert settled[0] > counts[0]
     steady = np.array(counts[50:])
     # Distances measured together must not all fall due together (the old behaviour: every
     # item at once, every ~100 cycles).
@@ -112,9 +118,10 @@ def test_a_plane_without_a_slow_band_is_asked_before_a_link_is_inside_its_margin
         q, inside = kin.home.copy(), 0
         for _ in range(400):
             verdict = model.check(q)
+            model.world.set_arm(q)  # (check() sets PyBullet's joints only when it measures)
             truth = min(min((pt[8] for pt in p.getClosestPoints(model.robot, model.items[i][1], 1.0, model.items[i][0], -1,
                                                                 physicsClientId=model.cid)), default=1.0)
-                        for i in plane_items)  # (where check() left the arm: at q)
+                        for i in plane_items)
             if truth < collision.PLANE_MARGIN:
                 inside += 1
                 assert not verdict.safe, f"passed as safe {truth * 1000:.2f} mm from a plane"

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesim_gui.core.twin.transforms import quat_conjugate, quat_multiply_floats
+from telesim_gui.core.twin.transforms import quat_multiply_floats
 
 
 @dataclass
@@ -65,11 +65,18 @@ class ClutchState:
     def target(self, hand_p, hand_q) -> tuple[np.ndarray, np.ndarray]:
         b = self.binding
         assert b is not None
-        position = b.tcp_position + self.scale * (np.asarray(hand_p) - b.hand_position)
-        # On floats (the 500 Hz loop): the same products and the same norm as on arrays.
-        delta = quat_multiply_floats(hand_q, quat_conjugate(b.hand_orientation))
+        # On floats (the 500 Hz loop): the same element-wise operations as on arrays, so the
+        # same results bit for bit; numpy's per-call cost was most of this function's time.
+        s = self.scale
+        (tx, ty, tz), (hx, hy, hz) = b.tcp_position.tolist(), b.hand_position.tolist()
+        px, py, pz = np.asarray(hand_p, dtype=float).tolist()
+        position = np.array((tx + s * (px - hx), ty + s * (py - hy), tz + s * (pz - hz)))
+        cx, cy, cz, cw = b.hand_orientation.tolist()
+        delta = quat_multiply_floats(hand_q, (-cx, -cy, -cz, cw))
         x, y, z, w = quat_multiply_floats(delta, b.tcp_orientation)
         norm = math.sqrt(x * x + y * y + z * z + w * w)
-        # Divided as an array: a zero quaternion (the naive baseline follows garbage samples)
-        # gives NaN as numpy does, not a ZeroDivisionError.
-        return position, np.array((x, y, z, w)) / norm
+        if norm == 0.0 or norm != norm:
+            # Divided as an array: a zero quaternion (the naive baseline follows garbage samples)
+            # gives NaN as numpy does, not a ZeroDivisionError.
+            return position, np.array((x, y, z, w)) / norm
+        return position, np.array((x / norm, y / norm, z / norm, w / norm))

@@ -54,9 +54,10 @@ class IkTracker:
         # Scalars stay Python floats and small vectors are built once: numpy's per-call cost
         # (~1 µs) is most of this function's time at 500 Hz. The operations are the same ones.
         q = np.array(q_seed, dtype=float)
+        px, py, pz = np.asarray(position, dtype=float).tolist()
         for _ in range(self.iterations):
-            J, pos, quat = self.kin.stacked_jacobian(q, ROTATION_WEIGHT)
-            ex, ey, ez = (position - pos).tolist()
+            J, (tx, ty, tz), quat = self.kin.stacked_jacobian_floats(q, ROTATION_WEIGHT)
+            ex, ey, ez = px - tx, py - ty, pz - tz  # (position − pos, element by element)
             rx, ry, rz = _rotation_error(quat, orientation)
             self.position_error = math.sqrt(ex * ex + ey * ey + ez * ez)
             self.angle_error = math.sqrt(rx * rx + ry * ry + rz * rz)

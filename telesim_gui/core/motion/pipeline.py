@@ -10,6 +10,7 @@ files or waits: the loop shares its interpreter with the GUI (see the GIL measur
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -323,7 +324,9 @@ class MotionPipeline(LiveLimits):
         # target's velocity would feed the arm its own speed (a runaway, seen on Baxter).
         seed = self.q if self._q_ik is None else self._q_ik
         q_target = self.ik.track(seed, target_p, target_q)
-        if not np.isfinite(q_target).all():
+        # Finite (IK clamps every joint into its limits, so only a NaN can get through): one
+        # call, where np.isfinite(...).all() is two and a Python wrapper.
+        if not math.isfinite(q_target.dot(q_target)):
             self._q_ik = self.q
             return self.q, "IK failed: holding"
         self._q_ik = q_target

@@ -12,6 +12,11 @@ Between queries each distance is bounded from below by how far its two sides can
 per item, the joints that move one side and not the other, times each joint's reach (m/rad).
 A few of the soonest-due distances are also refreshed every cycle, so that distances measured
 together do not all fall due together (160 queries in one Baxter cycle, seen before this).
+
+A distance due is first bounded from below in floats, from boxes and hulls around the links
+(collision_culling.py, link_boxes.py, link_hulls.py: exact and conservative, so the verdict is
+the same); only one the bound cannot settle is measured, and PyBullet's joints are set to the
+checked configuration only when one is (the workspace box is checked on the float kinematics' TCP).
 """
 
 from __future__ import annotations
@@ -22,8 +27,10 @@ import numpy as np
 
 from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.collision_cache import read_setup, setup_key, write_setup
+from telesim_gui.core.twin.collision_culling import ItemBounds
 from telesim_gui.core.twin.gripper_geometry import finger_links
 from telesim_gui.core.twin.kinematics import ArmKinematics
+from telesim_gui.core.twin.safety_plane import plane_slab
 from telesim_gui.core.twin.world import TwinWorld
 
 SCENE_MARGIN = 0.005  # m kept between any link and the table or an obstacle
@@ -32,7 +39,6 @@ SELF_MARGIN = 0.005  # m kept between two links of the robot
 # 0.1 mm (seen between two query ranges on Baxter's fingers), so "on the plane" is not "behind it"
 PLANE_MARGIN = 0.002
 FAR_APART = 0.15  # m: a pair never closer than this over the samples cannot meet in one step
-PLANE_THICKNESS = 10.0  # m: a safety plane is the face of a slab this deep
 REACH_PAST_TCP = 0.25  # m: fingers and links that stick out beyond the TCP
 QUERY_RANGE = 0.3  # m: distances beyond this are reported as this
 REFRESH_PER_CYCLE = 2  # distances asked each cycle even before they are due (spreads the load)
@@ -46,22 +52,8 @@ class Verdict:
     plane_distance: float = np.inf  # the closest any link comes to an enabled plane (m)
 
 
-def _plane_slab(cid: int, point, normal) -> int:
-    """A half-space as a thick box whose top face lies on the plane, on its forbidden side."""
-    n = np.asarray(normal, dtype=float)
-    center = np.asarray(point, dtype=float) - n * PLANE_THICKNESS / 2
-    # Any rotation taking +z onto the normal will do: the slab is square across.
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(z, n)
-    s, c = np.linalg.norm(axis), float(np.dot(z, n))
-    if s < 1e-9:
-        quat = [0, 0, 0, 1] if c > 0 else [1, 0, 0, 0]
-    else:
-        angle = np.arctan2(s, c)
-        quat = [*(axis / s * np.sin(angle / 2)), np.cos(angle / 2)]
-    half = [50.0, 50.0, PLANE_THICKNESS / 2]
-    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-    return p.createMultiBody(0, shape, -1, center.tolist(), quat, physicsClientId=cid)
+def _distance_of(point) -> float:
+    return point[8]
 
 
 def _subtree_links(model, joint_index: int) -> set[int]:
@@ -99,15 +91,29 @@ class CollisionModel:
         g = profile.gripper
         span = abs(g.command_max - g.command_min) or 1.0
         self.gripper_lever = 0.15 * max((abs(j.closed - j.open) for j in g.joints), default=0.0) / span
+        # Bounds need the float kinematics; without it every due distance is measured, as before.
+        self.bounds = ItemBounds(self) if kin.frames is not None else None
+        self._pending = None  # (q, gripper command) checked but not yet set in PyBullet
         self.set_planes(profile.safety.planes)
+
+    @property
+    def workspace(self):
+        return self._workspace
+
+    @workspace.setter
+    def workspace(self, box) -> None:  # (the safety panel edits it live)
+        self._workspace, self._box = box, (tuple(box.min), tuple(box.max))
 
     def set_planes(self, planes) -> None:
         """Replace the safety planes (the safety panel edits them live); cheap: no sampling."""
         for _name, body, _band in self.planes:
             p.removeBody(body, physicsClientId=self.cid)
-        self.planes = [(pl.name, _plane_slab(self.cid, pl.point, pl.normal), pl.slow_band)
-                       for pl in planes if pl.enabled]
+        enabled = [pl for pl in planes if pl.enabled]
+        self.planes = [(pl.name, plane_slab(self.cid, pl.point, pl.normal), pl.slow_band) for pl in enabled]
         self._build_items()
+        if self.bounds is not None:
+            self.bounds.build(self.items, {body: (pl.point, pl.normal) for pl, (_, body, _) in
+                                           zip(enabled, self.planes, strict=True)})
         self._build_levers()
         self.plane_items = [i for i, it in enumerate(self.items) if it[5] is not None]
         bands = {body: band for _, body, band in self.planes}  # by body: two planes may share a name
@@ -286,6 +292,8 @@ class CollisionModel:
         self.due[:] = 0.0
         self.last_q = None
         self._gripper_set = None
+        if self.bounds is not None:
+            self.bounds.refresh()
 
     def _advance(self, q, gripper_command) -> None:
         """Add how far any point of the robot can have moved since the last check."""
@@ -307,12 +315,15 @@ class CollisionModel:
         that far (levers × joint travel), so a cycle away from everything costs a few queries.
         """
         self._advance(q, gripper_command)
-        if gripper_command is not None and gripper_command != self._gripper_set:
-            self.world.set_arm_and_gripper(q, gripper_command)  # one reset, the same frames
-            self._gripper_set = gripper_command
+        self._pending = (q, gripper_command)
+        if self.bounds is None:
+            self._set_pending()
+            tcp = self.kin.tcp_position().tolist()
         else:
-            self.world.set_arm(q)
-        if not self.workspace.contains(self.kin.tcp_position().tolist()):
+            tcp = self.bounds.start(self.last_q[0].tolist(), gripper_command)
+        (x0, y0, z0), (x1, y1, z1) = self._box
+        x, y, z = tcp
+        if not (x0 <= x <= x1 and y0 <= y <= y1 and z0 <= z <= z1):  # workspace.contains, on floats
             return Verdict(False, "the TCP would leave the workspace box")
         travel = self.travel
         due = (self.due <= travel).nonzero()[0]
@@ -328,11 +339,43 @@ class CollisionModel:
                     return unsafe
         return Verdict(True, "", self._plane_ratio(travel))
 
+    def _set_pending(self) -> None:
+        """Set PyBullet's joints to the configuration being checked (before its first query)."""
+        q, gripper_command = self._pending
+        self._pending = None
+        if gripper_command is not None and gripper_command != self._gripper_set:
+            self.world.set_arm_and_gripper(q, gripper_command)  # one reset, the same frames
+            self._gripper_set = gripper_command
+        else:
+            self.world.set_arm(q)
+
+    def _bounded(self, i: int, travel: float) -> bool:
+        """True if item i's bound settles it: more than its recheck distance away, asked again
+        once the travel could have brought it there (the rule _ask uses for a measurement)."""
+        recheck = self._recheck[i]
+        # The shapes' own reach is worth working out only for an item last measured outside its
+        # recheck distance: one inside it (in a plane's band) is measured again anyway.
+        near = float(self.distance[i]) <= recheck
+        slack = min(self.bounds.bound(i, recheck + 1e-9, boxes_only=near), QUERY_RANGE) - recheck
+        if slack <= 1e-9:  # (> 1e-12: never counted as measured inside a band, see _plane_ratio)
+            return False
+        if travel + slack > self.due[i]:
+            self.due[i] = travel + slack
+        return True
+
     def _ask(self, i: int, travel: float) -> Verdict | None:
-        """Measure item i now; the verdict if it is inside its margin, else None."""
+        """Measure item i now (unless its bound settles it); the verdict if it is inside its
+        margin, else None."""
+        if self.bounds is not None and self._bounded(i, travel):
+            return None
+        if self._pending is not None:
+            self._set_pending()
         link, body, other, margin, what, plane = self.items[i]
         pts = p.getClosestPoints(self.robot, body, QUERY_RANGE, link, other, physicsClientId=self.cid)
-        d = min((pt[8] for pt in pts), default=QUERY_RANGE)
+        closest = min(pts, key=_distance_of) if pts else None
+        d = closest[8] if pts else QUERY_RANGE
+        if closest is not None and self.bounds is not None:
+            self.bounds.measured(i, closest[7])
         self.distance[i] = d
         # Ask again once the link could be inside the margin — for a plane, inside its slow
         # band, so the slow-down always works from a measured distance, never a guess.

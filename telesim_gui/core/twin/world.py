@@ -71,6 +71,10 @@ class TwinWorld:
         self.gripper_indices = [self.joint_index[j.name] for j in profile.gripper.joints]
         self.scene = TaskScene(self.cid, profile, decor=decor)
         self.objects: dict[str, int] = self.scene.objects
+        # What set_arm and set_gripper last set (None: unknown), so link frames can be worked
+        # out in floats (link_frames.py) without asking PyBullet.
+        self.arm_q: list[float] | None = None
+        self.gripper_command: float | None = None
         for name, value in profile.model.rest_joints.items():
             p.resetJointState(self.robot, self.joint_index[name], value, physicsClientId=self.cid)
         self.set_arm(profile.arm.home)
@@ -97,9 +101,9 @@ class TwinWorld:
         # sets the arm several times a cycle (IK, collision check).
         if len(q) != len(self.arm_indices):
             raise ValueError(f"{len(q)} joint values for {len(self.arm_indices)} arm joints")
-        # [[q0], [q1], …] as floats in one numpy call, not a float() per joint.
-        p.resetJointStatesMultiDof(self.robot, self.arm_indices, np.asarray(q, dtype=float).reshape(-1, 1).tolist(),
-                                   physicsClientId=self.cid)
+        values = np.asarray(q, dtype=float).reshape(-1).tolist()  # floats in one numpy call
+        p.resetJointStatesMultiDof(self.robot, self.arm_indices, [[v] for v in values], physicsClientId=self.cid)
+        self.arm_q = values
 
     def arm_positions(self) -> np.ndarray:
         states = p.getJointStates(self.robot, self.arm_indices, physicsClientId=self.cid)
@@ -110,15 +114,17 @@ class TwinWorld:
         if self.gripper_indices:
             p.resetJointStatesMultiDof(self.robot, self.gripper_indices, self._gripper_values(command),
                                        physicsClientId=self.cid)
+        self.gripper_command = float(command)
 
     def set_arm_and_gripper(self, q, command: float) -> None:
         """set_arm(q) and set_gripper(command) in one reset: the same joint positions, so the
         same link frames bit for bit (tests/twin/test_fast_paths.py), one forward kinematics."""
         if len(q) != len(self.arm_indices):
             raise ValueError(f"{len(q)} joint values for {len(self.arm_indices)} arm joints")
-        values = np.asarray(q, dtype=float).reshape(-1, 1).tolist() + self._gripper_values(command)
-        p.resetJointStatesMultiDof(self.robot, self.arm_indices + self.gripper_indices, values,
-                                   physicsClientId=self.cid)
+        arm = np.asarray(q, dtype=float).reshape(-1).tolist()
+        p.resetJointStatesMultiDof(self.robot, self.arm_indices + self.gripper_indices,
+                                   [[v] for v in arm] + self._gripper_values(command), physicsClientId=self.cid)
+        self.arm_q, self.gripper_command = arm, float(command)
 
     def _gripper_values(self, command: float) -> list[list[float]]:
         g = self.profile.gripper
@@ -147,6 +153,7 @@ class TwinWorld:
         return TwinState({n: s[0] for n, s in zip(self.movable, states, strict=True)}, objects)
 
     def apply_state(self, state: TwinState) -> None:
+        self.arm_q = self.gripper_command = None  # no longer known without asking PyBullet
         for name, value in state.joints.items():
             index = self.joint_index.get(name)
             if index is not None:
