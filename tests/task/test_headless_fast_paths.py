@@ -19,6 +19,7 @@ from telesim_gui.core.motion.joint_limiter import (
     FEEDFORWARD_TAU_S,
     JointLimiter,
 )
+from telesim_gui.core.task.physics import TaskPhysics, tcp_pose_of
 from telesim_gui.core.twin import transforms
 from telesim_gui.core.twin.bullet import p
 from telesim_gui.core.twin.kinematics import ArmKinematics
@@ -161,3 +162,27 @@ def test_the_stacked_jacobian_is_the_two_halves_stacked(world):
         assert np.array_equal(tcp, tcp2) and np.array_equal(quat, quat2)
         pos, orn = kin.tcp_pose(q)
         assert np.array_equal(pos, kin.tcp_position()) and np.array_equal(pos, tcp) and np.array_equal(orn, quat)
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_idle_check_reads_the_hand_as_pybullet_places_it(robot):
+    """The task physics' idle check and its TCP come from the float kinematics (no joint reset):
+    the hand's axis and the TCP they give are PyBullet's at the same arm values."""
+    physics = TaskPhysics(load_profile(robot, deep=False))
+    try:
+        rng = np.random.default_rng(11)
+        arm = physics.profile.arm
+        for _ in range(20):
+            q = rng.uniform([j.lower for j in arm.joints], [j.upper for j in arm.joints])
+            ends = physics.fk.tcp_and_origin(q, physics._wrist)
+            assert ends is not None  # the float path is the one taken on the study robots
+            physics._q = q
+            pose = tcp_pose_of(physics)
+            physics.kin.set_arm(q)
+            tcp, origin = physics._segment()
+            assert np.allclose(ends[0], tcp, atol=1e-9) and np.allclose(ends[1], origin, atol=1e-9)
+            ref_p, ref_q = physics.fk.tcp_pose(q)
+            assert np.allclose(pose[0], ref_p, atol=1e-9)
+            assert min(np.abs(pose[1] - ref_q).max(), np.abs(pose[1] + ref_q).max()) < 1e-9
+    finally:
+        physics.close()

@@ -140,8 +140,13 @@ class TaskPhysics:
             return False
         if self.t < self._idle_until:
             return True  # judged idle less than IDLE_CHECK_S ago: the margin covers the hand since
-        self.kin.set_arm(self._q)
-        a, b = self._segment()
+        # The hand's axis from the float kinematics: no joint reset and no getLinkState (6 % of
+        # a headless run, measured); PyBullet's frames only where those are not available.
+        ends = self.fk.tcp_and_origin(self._q, self._wrist)
+        if ends is None:
+            self.kin.set_arm(self._q)
+            ends = self._segment()
+        a, b = ends
         centres = np.array([p.getBasePositionAndOrientation(body, physicsClientId=self.cid)[0]
                             for body in self.cubes.values()])
         idle = bool((_to_segment(centres, a, b) > self.hand_reach).all())
@@ -210,5 +215,6 @@ def _to_segment(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def tcp_pose_of(physics: TaskPhysics) -> tuple[np.ndarray, np.ndarray]:
-    """The TCP where the hand was last moved (the arm of the last advance())."""
-    return physics.fk.tcp_pose()
+    """The TCP at the arm of the last advance() (an idle advance moves no PyBullet joint)."""
+    pose = physics.fk.tcp_pose_floats(physics.arm_q)
+    return pose if pose is not None else physics.fk.tcp_pose(physics.arm_q)

@@ -103,6 +103,14 @@ class ArmKinematics:
         return (x + r00 * ox + r01 * oy + r02 * oz, y + r10 * ox + r11 * oy + r12 * oz,
                 z + r20 * ox + r21 * oy + r22 * oz)
 
+    def tcp_pose_floats(self, q) -> tuple[np.ndarray, np.ndarray] | None:
+        """The TCP's pose at q, in floats, the world left as it is; None where float kinematics
+        is not available."""
+        if self.frames is None:
+            return None
+        tcp, quat, _ = self._tcp_frame(self.frames.slots([float(v) for v in q]))
+        return np.array(tcp), np.array(quat)
+
     def tcp_and_origin(self, q, link: int) -> tuple[np.ndarray, np.ndarray] | None:
         """The TCP's position and an arm link's origin at q, in floats, the world left as it is
         (a joint reset and a getLinkState fewer); None where float kinematics is not available."""
