@@ -83,7 +83,8 @@ def test_seek_drives_the_twin_to_the_recorded_joints(window, recording, qtbot):
     _, error = window.plots.curve_data("tcp_error_mm")
     assert np.isfinite(error).any() and np.nanmax(error) < 50  # mm: figure8 is tracked closely
     # ...and the renderer draws it.
-    qtbot.waitUntil(lambda: window.renderer.renderer is not None and window.twin_view.painted_frames > 0, timeout=30_000)
+    # (The renderer runs niced: on a loaded machine its first frame can take most of a minute.)
+    qtbot.waitUntil(lambda: window.renderer.renderer is not None and window.twin_view.painted_frames > 0, timeout=90_000)
     assert window.renderer.error is None
 
 
