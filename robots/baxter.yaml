@@ -59,6 +59,10 @@ gripper:
   grip_force_n: 35.0
   grip_friction: 0.5
   grip_safety_factor: 1.5
+  # The twist of an off-centre pinch (grasp_slip.py): rubber fingertip pads ~1.5 cm across, flat
+  # on the cube's face (friction over a disc of radius R acts at 2/3 R: 5 mm). At 10.5 N a 30 g
+  # cube pinched 2 cm off centre is still held to ~45 m/s²: it changes nothing in the study.
+  grip_pad_radius_m: 0.005
 safety:
   joint_margin: 0.05
   speed_scale: 1.0

@@ -47,12 +47,16 @@ gripper:
   offsets: {left: 20.0, right: 10.0}
   # How the twin's grasp slips (docs/assistance.md, "How a grasp slips"): the compliant,
   # underactuated fingers press weakly at the tips, most of the tendon's pull curling the finger.
-  # The twin's figures, not measured: at the study's 30 % a 30 g cube is held up to ~6 m/s² of the
-  # hand's acceleration (a careful carry peaks near 3), below ~18 % not even against its weight.
+  # The twin's figures, not measured: at the study's 30 % a 30 g cube pinched through its centre
+  # is held up to ~6 m/s² of the hand's acceleration, below ~18 % not even against its weight.
+  # A pinch off the centre twists the cube (grasp_slip.py): the soft cast pad conforms to the
+  # cube's flat face over about its own size, ~2 × 3 cm, and friction spread evenly over that
+  # patch resists a twist as if at the mean distance of its points from its centre: 9.7 mm.
   slip: true
   grip_force_n: 2.0
   grip_friction: 0.6
   grip_safety_factor: 1.5
+  grip_pad_radius_m: 0.010
 safety:
   joint_margin: 0.05
   speed_scale: 1.0

@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from telesim_gui.core.bench.audit import CommandAudit
+from telesim_gui.core.task.assist.approach import ARRIVED_M, Approach, Step, straight_in
+from telesim_gui.core.twin.transforms import quat_slerp
 from tests.task.assist_rig import AssistRig, Hand, glide, tcp_cap_m
 
 CUBE = np.array([0.25, 0.30, -0.015])  # the right cube, put 17 cm from the TCP at home: out of reach
@@ -64,8 +66,9 @@ def test_held_within_reach_it_grasps_the_cube_and_hands_back_on_the_lift(grasped
     assert [e.kind for e in rig.events] == ["assist_start", "assist_end"]  # held on: no second start
     assert [(e.kind, e.cube) for e in rig.task.events_since(0)[1]] == [("pick", "right")]
     phases = [c.state.phase for c in rig.samples() if c.state.active]
+    # No still hold between closing and lifting: the grip model has no settling (approach.py).
     assert [p for i, p in enumerate(phases) if i == 0 or phases[i - 1] != p] == [
-        "lining up", "descending", "closing", "holding", "lifting"]
+        "lining up", "descending", "closing", "lifting"]
     # The cube stays in the hand although the operator's grip was open at the hand-back: the
     # grip stays where the twin left it until the operator's comes to it.
     after = [c for c in rig.samples() if c.t >= end.t]
@@ -128,6 +131,55 @@ def test_it_ends_in_the_sample_after_a_disengage_the_estop_or_the_input_let_go(h
         if how == "estop":
             rig.run(0.1, lambda t: Hand(path(t)))
             assert not any(c.command.engaged for c in rig.cycles[-40:])
+    finally:
+        rig.close()
+
+
+def test_a_straight_descent_is_taken_only_through_the_line_up_tolerance():
+    """The line-up move is left out only when the straight line down crosses the line-up height
+    within the tolerance the line-up's own arrival allows."""
+    turned = np.array([0.0, 0.0, np.sin(np.radians(2.0)), np.cos(np.radians(2.0))])  # 4° about z
+    over = (np.array([0.3, 0.2, 0.10]), np.array([0.0, 0.0, 0.0, 1.0]))
+    down = (np.array([0.3, 0.2, 0.05]), over[1])
+
+    def start(dx: float, dz: float, q=over[1]):
+        return (over[0] + (dx, 0.0, dz), q)
+
+    assert straight_in(start(0.0, 0.03), over, down)  # above it
+    assert straight_in(start(0.010, 0.05), over, down)  # crosses it 5 mm aside
+    assert not straight_in(start(0.020, 0.03), over, down)  # crosses it 12.5 mm aside
+    assert not straight_in(start(0.0, 0.03, turned), over, down)  # turned more than the tolerance
+    assert not straight_in(start(0.010, -0.01), over, down)  # below it, from the side
+    assert straight_in(start(0.004, -0.004), over, down)  # arrived already
+    # Played: the line-up is left out only if the TCP, which may trail the target, is in that
+    # cone too (one catching up from the side would cut the corner).
+    steps = (Step("move", "lining up", over, line_up=True), Step("move", "descending", down))
+    above = start(0.0, 0.03)
+    assert Approach(steps, above, 0.0, 0.0, 0.25, 1.0, tcp=above).label == "descending"
+    assert Approach(steps, above, 0.0, 0.0, 0.25, 1.0, tcp=start(0.03, 0.03)).label == "lining up"
+
+
+def test_held_straight_above_a_lined_up_cube_it_descends_without_stopping_above_it():
+    """The hand lined up with the cube (turned to the grasp) 3 cm above the line-up height: the
+    twin goes straight down (no line-up move and its stop), and the descent stays over the cube."""
+    rig = _rig()
+    try:
+        grasp = rig.assistant.helper.targets.grasp_pose("right", rig.home[1])
+        line_up = grasp[0] + (0.0, 0.0, rig.assistant.settings.approach_m)
+        start = line_up + (0.0, 0.0, 0.03)
+        path = glide(rig.home[0], start, 0.1, 1.5)
+
+        def hand(t):
+            s = min(max((t - 0.1) / 1.5, 0.0), 1.0)
+            return Hand(path(t), assist=t > 2.0, orientation=quat_slerp(rig.home[1], grasp[1], s))
+
+        rig.run(6.0, hand, until=lambda c: len(rig.events) == 2)
+        assert [(e.kind, e.note) for e in rig.events] == [("assist_start", ""), ("assist_end", "lifted: handed back")]
+        phases = [c.state.phase for c in rig.samples() if c.state.active]
+        assert phases[0] == "descending" and "lining up" not in phases
+        assert rig.task.held == "right" and [e.kind for e in rig.task.events_since(0)[1]] == ["pick"]
+        low = [c.target[0] for c in rig.cycles if c.state.phase == "descending" and c.target[0][2] < line_up[2]]
+        assert low and max(np.linalg.norm(p[:2] - grasp[0][:2]) for p in low) < ARRIVED_M
     finally:
         rig.close()
 

@@ -112,7 +112,9 @@ def test_an_assisted_autopilot_session_exports_and_analyses_like_a_direct_one(tm
     states = [r.value for r in Recording(recording) if r.topic == ASSIST_STATE]
     assert {s.mode for s in states} == {"assisted_grasp"}
     first = next(i for i, s in enumerate(states) if s.active)
-    assert states[first].phase == "lining up"
+    # The script's hand comes down onto the cube from straight above it, turned to it: the twin
+    # descends at once, no line-up move first (approach.py, straight_in).
+    assert states[first].phase == "descending"
     assert any(not s.active and s.note == "lifted: handed back" for s in states[first:])  # and the hand-back
 
 

@@ -40,6 +40,9 @@ class Gripper(Section):
     grip_friction: Real = Field(0.5, gt=0, le=2, description="friction coefficient μ, fingertip on cube")
     grip_safety_factor: Real = Field(1.5, ge=1, le=10, description="the load times this must stay below "
                                                                    "what friction holds")
+    grip_pad_radius_m: Real | None = Field(None, gt=0, le=0.05, description="a fingertip pad's effective "
+                                           "friction radius, m: how well the pads resist the twist of a "
+                                           "pinch off the cube's centre (none: not modelled)")
 
     @model_validator(mode="after")
     def _consistent(self) -> Gripper:

@@ -7,11 +7,10 @@ timeout), then the grip closes or opens. It reads where each cube is when it goe
 cube that slid is still picked. What it means to do is its ground truth, to compare with what
 the twin detects.
 
-Its hand is ideal: straight, smooth, on time. Given an `operator` (operator_model.py) it is
-played by a model of a person instead — delay, tremor, overshoot, bias, pauses, grip timing —
-while it plans and judges arrival as before, on what that person would see. With the twin's
-help (`use_assistance`, autopilot_assist.py) it holds the assist input above each goal and
-waits while the twin grasps or places, and takes its hand back from where the twin left it.
+Its hand is ideal: straight, smooth, on time; given an `operator` (operator_model.py), a model
+of a person's (delay, tremor, overshoot, bias, pauses, grip timing), judged by what they'd see.
+With the twin's help (autopilot_assist.py) it holds the assist input above each goal, waits
+while the twin grasps or places, and goes on from where the twin left the hand.
 """
 
 from __future__ import annotations
@@ -21,7 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from telesim_gui.core.task.autopilot_assist import ASSIST_WAIT_S, AssistWatch, HandOffset
+from telesim_gui.core.task.autopilot_assist import (
+    ASSIST_WAIT_S,
+    AssistWatch,
+    HandOffset,
+    skip_own_move,
+)
 from telesim_gui.core.task.autopilot_tower import heading, standing
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.task.operator_model import HumanOperator, OperatorModel, Reach
@@ -66,6 +70,7 @@ class _Step:
     level: int = 0  # a set-down move: the tower level it sets the cube on
     toward: np.ndarray | None = None  # a leave move: where the hand goes after it (Reach.toward)
     room: float = 0.0  # carry-in and set-down moves: how far below the goal the held cube meets the table
+    own: bool = False  # a move left out when the twin finished the assist before it (skip_own_move)
 
 
 def _min_jerk(s: float) -> float:
@@ -220,11 +225,11 @@ class TowerAutopilot:
             _Step("move", way["above cube"], near=name),
             _Step("assist", grip=1.0, cube=name, fallback=grasp),
             _Step("mark", mark="pick", cube=name),
-            _Step("move", way["lift"]),
+            _Step("move", way["lift"], own=True),
             _Step("move", way["over tower"], near=name, rest=rest, purpose=CARRY_IN, room=rooms[1]),
             _Step("assist", grip=0.0, cube=name, fallback=release),
             _Step("mark", mark="place", cube=name),
-            _Step("move", way["retreat"], purpose=LEAVE, toward=toward),
+            _Step("move", way["retreat"], purpose=LEAVE, toward=toward, own=True),
         ]
 
     def standing(self, carried: str = "") -> int:
@@ -378,10 +383,10 @@ class TowerAutopilot:
             return False
         self.state.assist = False
         if watch.finished(step.grip):
-            # The operator's grip meets the twin's at once: the assistant keeps the twin's grip
-            # until the operator's comes to it, so nothing jumps, and no time is spent on it.
+            # The grip meets the twin's at once: the assistant keeps the twin's until it does.
             self.assisted += 1
             self.state.grip = step.grip
+            skip_own_move(self._steps)
         else:
             self.unassisted += 1
             self._steps[:0] = list(step.fallback)

@@ -6,7 +6,9 @@ The simulated operator's rule for `assisted_grasp`: it goes above its goal itsel
 the tower's top with the cube held) as it would under direct control, then holds the assist
 input and keeps its hand still while the twin lines up, descends, closes (or sets down and
 opens) and lifts; it lets go of the input once the twin has handed back, closes (or opens) its
-own grip to meet the twin's, and goes on from there. If the twin refuses (nothing started within
+own grip to meet the twin's, and goes on from there: straight to the carry after a grasp, to the
+next cube after a place (no move of its own to the lift or the retreat: the twin took the hand
+there, clear of the cubes). If the twin refuses (nothing started within
 ASSIST_WAIT_S of holding) or ends without finishing, the operator does that grasp or place
 itself, from where it is. `blend` needs no input: the operator moves as under direct control.
 
@@ -76,3 +78,16 @@ class AssistWatch:
         it) or set one down (`grip` 0), and handed back; not, say, a dropped cube taken instead."""
         done = PICKED if grip > 0.5 else PLACED
         return self.ended is not None and self.ended == f"{done}: {HANDED_BACK}"
+
+
+def skip_own_move(steps: list) -> None:
+    """After an assist the twin finished: leave out the operator's own next move (a step marked
+    `own`), since the twin took the hand there (the carrying height its plan checked the way to
+    the tower from; approach_m over the tower). Only that assist's own move, the one before any
+    later assist step."""
+    for i, later in enumerate(steps):
+        if later.kind == "assist":
+            return
+        if later.own:
+            del steps[i]
+            return

@@ -12,11 +12,17 @@ finger contact.
 How a grasp slips (the profile's `gripper.slip`; false carries the cube rigidly, as before). Two
 fingers squeezing a cube with F_grip hold it by friction on two faces, at most F_hold = 2 μ F_grip
 along them. They must hold its weight and what accelerating it takes, m·g + m·|a|, with a safety
-factor SF for what the model leaves out (a pinch off the cube's centre twists it; compliant
-fingers roll). The cube slips the first physics step that
+factor SF for what the model leaves out (compliant fingers roll), and, for a pinch off the cube's
+centre, the twist of that load about the finger axis, which the pads resist only up to
+F_hold·r_pad (grasp_slip.py has the limit ellipse). The cube slips the first physics step that
 
-    SF · m · (g + |a|)  >  2 μ F_grip,      F_grip = grip_force_n × squeeze_pct(force limit) / 100
+    SF · √(f² + (τ / r_pad)²)  >  2 μ F_grip,   f = m (g + |a|),   τ = m |(a + g ẑ) · w|,
+    F_grip = grip_force_n × squeeze_pct(force limit) / 100
 
+- w: the pinch's lever, u × r (u the finger axis, between the two faces' contact normals; r from
+  the hand's centre line at the fingertips' depth to the cube's centre: `finger_axis_pinch`),
+  measured at the take and carried in the TCP frame; its length is `pinch_offset_m`. r_pad is
+  `grip_pad_radius_m` (none: the twist is not modelled).
 - F_grip: the gripper's squeeze at 100 % (`grip_force_n`) times the share the force limit lets it
   press with (`Gripper.squeeze_pct`: the limit; Baxter's, the lower of it and the holding force).
   The limit is the command's `gripper.force_limit_pct`, which whoever feeds the twin copies into
@@ -28,8 +34,8 @@ fingers roll). The cube slips the first physics step that
   240 Hz on the latest of the pipeline's 500 Hz commands (measured on a scripted UR3 run: p99 of
   9 m/s² raw, 1.8 m/s² fitted), and steps that repeat a command after a stall are spread out
   (`HandAcceleration`). Until the window has filled after a take, only the weight counts.
-- |a| is added to g whatever its direction: the model does not know how the finger faces meet the
-  load, so it takes the worst case.
+- |a| is added to g whatever its direction in f: the model does not know how the finger faces meet
+  the load, so it takes the worst case. The twist uses the acceleration as it is: the lever is known.
 - A slip is a release: the cube leaves with the hand's velocity, as from an opening, and is
   counted (`slips`); the detector judges it as any release in the air (a drop unless it lands on
   the tower). Fingers still closing do not take it again, not until the gripper has opened or
@@ -41,75 +47,24 @@ from __future__ import annotations
 
 import numpy as np
 
+from telesim_gui.core.task.grasp_slip import (
+    ACCEL_WINDOW_S,
+    GRAVITY,
+    HandAcceleration,
+    finger_axis_pinch,
+    grip_margin,
+    pinch_lever,
+)
 from telesim_gui.core.twin.bullet import p
+
+__all__ = ["ACCEL_WINDOW_S", "CONTACT_M", "GRAVITY", "GraspAssist", "HandAcceleration", "MIN_CLOSING",
+           "RELEASE_OPENING"]
 
 CONTACT_M = 0.003  # a finger this close to a cube touches it
 MIN_CLOSING = 0.03  # of the gripper's span: an open gripper never holds
 RELEASE_OPENING = 0.04  # of the span: opening this much past the pinch lets go
 OPPOSED_COS = -0.5  # the two fingers' contact normals at more than 120° apart
 SWEEP_STEP = 0.05  # of the span: a fast closing is checked this finely
-GRAVITY = 9.81  # m/s², as the physics' own
-ACCEL_WINDOW_S = 0.1  # the hand's acceleration is fitted over this long (two 20 Hz beats of the grids)
-
-
-class HandAcceleration:
-    """The acceleration of a point the hand carries, from its position once a physics step: the
-    second derivative of the least-squares parabola through its last `n` positions (m/s²).
-
-    A position equal to the one before is the same command seen again. After the pipeline stalls
-    (a loaded machine), the physics catches up by stepping several times on its next command, so
-    the hand seems to stand and then jump: a fit would read tens of m/s² into a 50 ms stall at
-    0.5 m/s. The steps that repeated a command are spread evenly from the command before to it
-    once a new one comes (so the estimate lags one command, 4 ms normally); a position repeated
-    for 2n steps (longer than any catch-up) is a hand standing still and goes in as it is.
-    """
-
-    def __init__(self, n: int, rate: float):
-        t = (np.arange(n) - (n - 1)) / rate
-        fit = np.linalg.pinv(np.column_stack([np.ones(n), t, t * t]))
-        self._coef = 2.0 * fit[2]  # d²/dt² of c0 + c1·t + c2·t²
-        self._n = n
-        self._buf = np.zeros((2 * n, 3))  # each position twice: the last n are always one slice
-        self.reset()
-
-    def reset(self) -> None:
-        self._next = self._count = 0
-        self._pending: np.ndarray | None = None  # the newest position, held back until another comes
-        self._repeats = 0  # steps it has been seen and not yet put in
-        self._last: np.ndarray | None = None  # the newest position put in
-
-    def push(self, position) -> None:
-        position = np.asarray(position, float)
-        if self._pending is not None and np.array_equal(position, self._pending):
-            self._repeats += 1
-            if self._repeats >= 2 * self._n:
-                self._put_pending(spread=False)  # standing still, not catching up
-            return
-        if self._pending is not None:
-            self._put_pending(spread=True)
-        self._pending, self._repeats = position, 1
-
-    def _put_pending(self, spread: bool) -> None:
-        x, k = self._pending, self._repeats
-        start = self._last if spread and self._last is not None else x
-        for i in range(1, k + 1):
-            self._put(start + (x - start) * (i / k))
-        self._last, self._repeats = x, 0
-
-    def _put(self, position: np.ndarray) -> None:
-        self._buf[self._next] = self._buf[self._next + self._n] = position
-        self._next = (self._next + 1) % self._n
-        self._count += 1
-
-    @property
-    def ready(self) -> bool:
-        return self._count >= self._n
-
-    def value(self) -> np.ndarray:
-        """Zeros until `n` positions are in."""
-        if not self.ready:
-            return np.zeros(3)
-        return self._coef @ self._buf[self._next:self._next + self._n]
 
 
 class GraspAssist:
@@ -120,6 +75,8 @@ class GraspAssist:
         self._min, self._span = g.command_min, g.command_max - g.command_min
         self.held: str | None = None
         self.pinch_ratio = 0.0  # the gripper's closing ratio when the cube was taken
+        self.pinch_offset_m = 0.0  # how far the held cube's centre is from the finger axis (grasp_slip.py)
+        self._lever = np.zeros(3)  # the pinch's lever u × r, in the TCP frame
         self._rel: tuple[np.ndarray, np.ndarray] | None = None  # cube in the TCP frame
         self._last_ratio = 0.0
         self._last_pose: np.ndarray | None = None
@@ -165,8 +122,8 @@ class GraspAssist:
             if ratio < self.pinch_ratio - RELEASE_OPENING:
                 self.let_go()
                 return
-            carried_at = self._carry()
-            if self.slip and self._slipping(carried_at):
+            carried_at, tcp_q = self._carry()
+            if self.slip and self._slipping(carried_at, tcp_q):
                 self.slips += 1
                 self._slipped.add(self.held)
                 self.let_go()  # with the velocity _carry gave it: as an opening would
@@ -184,15 +141,16 @@ class GraspAssist:
             r = previous + (ratio - previous) * i / n
             if i < n:
                 hand.follow(q, self._min + r * self._span)
-            name = self._pinched()
-            if name is not None:
-                self._take(name, r)
+            pinched = self._pinched()
+            if pinched is not None:
+                self._take(*pinched, r)
                 break
         if i < n:
             hand.follow(q, self._min + ratio * self._span)  # where the fingers are commanded to be
 
     # --- taking and carrying -----------------------------------------------------------------
-    def _pinched(self) -> str | None:
+    def _pinched(self) -> tuple[str, np.ndarray] | None:
+        """The cube the fingers pinch, with where each finger touches it."""
         hand = self.physics.hand
         fingers = hand.fingers
         if len(fingers) < 2:
@@ -203,40 +161,49 @@ class GraspAssist:
             pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
             if np.linalg.norm(np.array(pos) - tcp_p) > reach or name in self._slipped:
                 continue  # far from the hand (skip the contact queries), or slipping out of it
-            if self._pinches(body, fingers):
-                return name
+            contacts = self._pinches(body, fingers)
+            if contacts is not None:
+                return name, contacts
         return None
 
-    def _pinches(self, body: int, fingers) -> bool:
+    def _pinches(self, body: int, fingers) -> np.ndarray | None:
         """Every finger touches the cube, and from opposite sides: the contact normals of the first
         two fingers point against each other (fingertips closing on the top face touch it too,
-        but both from above, and hold nothing)."""
+        but both from above, and hold nothing). Returns each finger's mean contact point on the
+        cube and its contact normal, rows [point 0, point 1, …, normal 0, normal 1, …] (None: no pinch)."""
         hand = self.physics.hand
-        normals = []
+        normals, touches = [], []
         for finger in fingers:
             points = [c for part in hand.finger_bodies(finger)
                       for c in p.getClosestPoints(part, body, CONTACT_M, physicsClientId=self.cid)]
             if not points:
-                return False
+                return None
             n = np.sum([c[7] for c in points], axis=0)
             normals.append(n / max(np.linalg.norm(n), 1e-12))
-        return float(np.dot(normals[0], normals[1])) < OPPOSED_COS
+            touches.append(np.mean([c[6] for c in points], axis=0))
+        return np.array(touches + normals) if float(np.dot(normals[0], normals[1])) < OPPOSED_COS else None
 
-    def _take(self, name: str, ratio: float) -> None:
+    def _take(self, name: str, contacts: np.ndarray, ratio: float) -> None:
         body = self.physics.cubes[name]
         tcp_p, tcp_q = self._tcp()
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
         inv_p, inv_q = p.invertTransform(tcp_p, tcp_q)
         self._rel = p.multiplyTransforms(inv_p, inv_q, pos, orn)
         self.held, self.pinch_ratio = name, ratio
+        k = len(contacts) // 2
+        approach = p.multiplyTransforms((0, 0, 0), tcp_q, (0, 0, 1), (0, 0, 0, 1))[0]  # the TCP's z
+        axis, at = finger_axis_pinch(tcp_p, approach, contacts[:k], contacts[k:])
+        lever = pinch_lever(axis, at, pos)  # fixed in the hand while held: the cube rides rigidly
+        self._lever = np.array(p.multiplyTransforms((0, 0, 0), inv_q, lever.tolist(), (0, 0, 0, 1))[0])
+        self.pinch_offset_m = float(np.linalg.norm(lever))
         self._last_pose = np.array(pos)
         self._set_hand_collisions(body, False)  # the closing fingers would squeeze it out
         self.grasps += 1
         self._accel.reset()
         self.margin, self.accel = float("inf"), 0.0
 
-    def _carry(self) -> np.ndarray:
-        """Move the held cube with the hand; returns where its centre went."""
+    def _carry(self) -> tuple[np.ndarray, tuple]:
+        """Move the held cube with the hand; returns where its centre went, and the hand's turn."""
         body = self.physics.cubes[self.held]
         # The hand's frames come from the kinematic world, which follow() updated this step.
         tcp_p, tcp_q = self._tcp()
@@ -246,7 +213,7 @@ class GraspAssist:
         self._last_pose = pos_a
         p.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=self.cid)
         p.resetBaseVelocity(body, self._velocity.tolist(), (0, 0, 0), physicsClientId=self.cid)
-        return pos_a
+        return pos_a, tcp_q
 
     # --- slipping --------------------------------------------------------------------------------
     def holding_force(self) -> float:
@@ -254,13 +221,16 @@ class GraspAssist:
         g = self.physics.profile.gripper
         return 2.0 * g.grip_friction * g.grip_force_n * g.squeeze_pct(self.force_limit_pct) / 100.0
 
-    def _slipping(self, cube_at: np.ndarray) -> bool:
-        """Is the load, with the safety factor, more than the pinch holds this step?"""
+    def _slipping(self, cube_at: np.ndarray, tcp_q) -> bool:
+        """Is the load, with the safety factor and an off-centre pinch's twist, outside what the
+        pinch holds this step (grasp_slip.py)?"""
         g = self.physics.profile.gripper
         self._accel.push(cube_at)
-        self.accel = float(np.linalg.norm(self._accel.value()))
-        load = g.grip_safety_factor * self.physics.profile.task.cube_mass * (GRAVITY + self.accel)
-        self.margin = self.holding_force() / load
+        accel = self._accel.value()
+        self.accel = float(np.linalg.norm(accel))
+        lever = p.multiplyTransforms((0, 0, 0), tcp_q, self._lever.tolist(), (0, 0, 0, 1))[0]
+        self.margin = grip_margin(self.holding_force(), g.grip_safety_factor, self.physics.profile.task.cube_mass,
+                                  accel, lever, g.grip_pad_radius_m)
         return self.margin < 1.0
 
     def _forget_gone(self) -> None:

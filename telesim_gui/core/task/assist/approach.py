@@ -11,10 +11,12 @@ worker thread live, at once in a simulated run (deterministic). Two plans:
   to the release → grip opened → back up; both poses checked with the IK from the arm's joints.
 
 `Approach` plays the steps from wherever the TCP target is when it starts (so its first target
-is the last one), each move a minimum-jerk path at the settings' speeds, ending when the TCP has
-arrived (within 7 mm and 3°, the autopilot's tolerance), or failing once the TCP has come no
-closer (by PROGRESS_M) for `PATIENCE_S`: held by the safety filter or a limit, not merely slow (a
-loaded machine or a slow arm still gets there).
+is the last one; the line-up move is left out when the straight line down from there passes
+through the line-up's own arrival tolerance: `straight_in`), each move a minimum-jerk path at
+the settings' speeds, ending when the TCP has arrived (within 7 mm and 3°, the autopilot's
+tolerance), or failing once the TCP has come no closer (by PROGRESS_M) for `PATIENCE_S`: held
+by the safety filter or a limit, not merely slow (a loaded machine or a slow arm still gets
+there).
 """
 
 from __future__ import annotations
@@ -38,7 +40,9 @@ HAND_ACCEL = 0.5  # m/s², peak (the autopilot's careful operator's)
 TURN_ACCEL = 2.0  # rad/s², peak
 MIN_JERK_PEAK = 5.77  # peak acceleration of a minimum-jerk move, × distance / duration²
 GRIP_CLOSE_S, GRIP_OPEN_S = 0.6, 0.4
-HOLD_S, LET_GO_S = 0.2, 0.3  # still, after closing (the pinch settles) and after opening
+# No still hold after closing nor after opening: the grip model has no settling (the pinch holds
+# its full force the step it is taken) and a cube is let go early in the opening (grasp.py:
+# RELEASE_OPENING of the span past the pinch), so a wait after either only costs the operator time.
 
 Pose = tuple[np.ndarray, np.ndarray]
 
@@ -50,6 +54,7 @@ class Step:
     pose: Pose | None = None
     grip: float = 0.0
     seconds: float = 0.0
+    line_up: bool = False  # a move: the pose the next move (straight down) starts from (straight_in)
 
 
 @dataclass(frozen=True)
@@ -90,9 +95,8 @@ def grasp_plan(planner: GraspPlanner, q, name: str, cube: Pose, place_centre, ap
     if plan is None:
         return Plan(name, None, f"no approach to {name} the arm can follow from here")
     way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
-    return Plan(name, (Step("move", "lining up", way["above cube"]), Step("move", "descending", way["grasp"]),
-                       Step("grip", "closing", grip=1.0, seconds=GRIP_CLOSE_S), Step("wait", "holding", seconds=HOLD_S),
-                       Step("move", "lifting", way["lift"])))
+    return Plan(name, (Step("move", "lining up", way["above cube"], line_up=True), Step("move", "descending", way["grasp"]),
+                       Step("grip", "closing", grip=1.0, seconds=GRIP_CLOSE_S), Step("move", "lifting", way["lift"])))
 
 
 def place_plan(planner: GraspPlanner, q, release: Pose, approach_m: float, goal: str) -> Plan:
@@ -103,16 +107,44 @@ def place_plan(planner: GraspPlanner, q, release: Pose, approach_m: float, goal:
         if not (res.position_error < REACH_TOL_M and res.angle_error < REACH_TOL_RAD):
             return Plan(goal, None, "the tower's top is out of the arm's reach with the cube held this way")
         seed = res.q
-    return Plan(goal, (Step("move", "over the tower", over), Step("move", "setting down", release),
-                       Step("grip", "opening", grip=0.0, seconds=GRIP_OPEN_S), Step("wait", "letting go", seconds=LET_GO_S),
-                       Step("move", "retreating", over)))
+    return Plan(goal, (Step("move", "over the tower", over, line_up=True), Step("move", "setting down", release),
+                       Step("grip", "opening", grip=0.0, seconds=GRIP_OPEN_S), Step("move", "retreating", over)))
+
+
+def straight_in(start: Pose, over: Pose, down: Pose) -> bool:
+    """The descent may start from `start` itself, the line-up move left out: the straight line
+    from `start` to `down` crosses the line-up height within the arrival tolerance (ARRIVED_M,
+    ARRIVED_RAD) of the line-up pose `over`, or `start` has arrived there already. Below that
+    height it is then a descent the played line-up would have allowed too (one that ends
+    anywhere within the tolerance goes straight down from there), and above it the hand stays
+    over its goal; a hand coming in from the side, below the line-up height or turned, is lined
+    up first."""
+    position, over_at, down_at = (np.asarray(p[0], float) for p in (start, over, down))
+    if angle_between(np.asarray(start[1], float), np.asarray(over[1], float)) >= ARRIVED_RAD:
+        return False
+    if np.linalg.norm(position - over_at) < ARRIVED_M:
+        return True
+    drop = position[2] - down_at[2]
+    if position[2] < over_at[2] or drop <= 0.0:
+        return False
+    crossing = position + (position[2] - over_at[2]) / drop * (down_at - position)
+    return float(np.linalg.norm(crossing - over_at)) < ARRIVED_M
 
 
 class Approach:
-    """Plays a plan's steps from `start` (the TCP target now) and `grip` at time `t`."""
+    """Plays a plan's steps from `start` (the TCP target now) and `grip` at time `t`; `tcp`: where
+    the TCP is now (it may trail the target)."""
 
-    def __init__(self, steps, start: Pose, grip: float, t: float, speed: float, turn: float):
+    def __init__(self, steps, start: Pose, grip: float, t: float, speed: float, turn: float, tcp: Pose):
         self.steps, self.speed, self.turn = list(steps), speed, turn
+        if len(self.steps) > 1 and self.steps[0].line_up:
+            over, down = self.steps[0].pose, self.steps[1].pose
+            # One move straight down instead of a stop above it (a minimum-jerk move's time grows
+            # with the root of its length, so two moves cost more than the one); only if the TCP
+            # is in that cone above the goal too: one still catching up from the side would
+            # otherwise cut the corner, where the line-up's arrival would have waited for it.
+            if straight_in(start, over, down) and straight_in(tcp, over, down):
+                self.steps.pop(0)
         self.target = (np.asarray(start[0], float).copy(), np.asarray(start[1], float).copy())
         self.grip = float(grip)
         self.label = ""

@@ -109,7 +109,8 @@ class GraspAssist:
             return Proposal(False, goal=plan.goal, note=f"no assist: {plan.why}")
         if np.linalg.norm(self.tcp()[0] - self._planned_at) > self.settings.reach_m:
             return Proposal(False, goal=plan.goal, note="no assist: the hand moved away while the twin planned")
-        self._approach = Approach(plan.steps, last_tcp, last_grip, t, self.settings.speed_m_s, self.settings.turn_rad_s)
+        self._approach = Approach(plan.steps, last_tcp, last_grip, t, self.settings.speed_m_s, self.settings.turn_rad_s,
+                                  self.tcp())
         return self._play(t)
 
     def _play(self, t: float) -> Proposal:
