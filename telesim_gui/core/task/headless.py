@@ -7,14 +7,15 @@ operator (with its seed) give the same commands and events, bit for bit
 (tests/task/test_headless_determinism.py), which is what lets a population (population.py) run
 its participants in other processes and a participant be run again from its seed.
 
-How fast (issue 17): ~3× real time on one core of the 2-core development machine, on both robots
-(2.1–2.5× before). It is the live pipeline's own code at its own rates, so the speed came from
-that code's cost per cycle, never from doing less: the 500 Hz loop works on Python floats where
-numpy's ~0.5 µs a call on 6-vectors was most of the time, and reads link frames as PyBullet's
-joint reset leaves them — each checked bit for bit against what it replaced
-(tests/task/test_headless_fast_paths.py). What is left is mostly PyBullet's own calls (resets,
-distance queries, the physics step) and a few small matrix products and eigh per cycle; the
-split is in docs/command-line.md (autopilot, "How fast").
+How fast (issue 17): about 5× real time on one core of the 2-core development machine (the
+figures are in docs/command-line.md, autopilot, "How fast"; 2.1–2.5× before the work). It is
+the live pipeline's own code at its own rates, so the speed came from that code's cost per
+cycle, never from doing less: the 500 Hz loop works on Python floats where numpy's ~0.5 µs a
+call on 6-vectors was most of the time; the link frames are worked out in floats from the URDF
+(link_frames.py, PyBullet's own to 1e-15); and the collision check bounds its distances from
+below in floats before it asks PyBullet (collision_culling.py), with the same verdicts — each
+checked against what it replaced (tests/task/test_headless_fast_paths.py,
+tests/twin/test_link_frames.py, tests/twin/test_collision_culling.py).
 
 With `assistance` (not direct), an Assistant (core/task/assist/) stands between the operator's
 samples and the pipeline as it does live, planning at once rather than on a thread (so the run
