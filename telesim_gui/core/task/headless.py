@@ -7,7 +7,7 @@ operator (with its seed) give the same commands and events, bit for bit
 (tests/task/test_headless_determinism.py), which is what lets a population (population.py) run
 its participants in other processes and a participant be run again from its seed.
 
-How fast (issue 17): about 5× real time on one core of the 2-core development machine (the
+How fast (issue 17): 3.5–5× real time on one core of the 2-core development machine (the
 figures are in docs/command-line.md, autopilot, "How fast"; 2.1–2.5× before the work). It is
 the live pipeline's own code at its own rates, so the speed came from that code's cost per
 cycle, never from doing less: the 500 Hz loop works on Python floats where numpy's ~0.5 µs a
