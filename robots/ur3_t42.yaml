@@ -57,6 +57,9 @@ gripper:
   grip_friction: 0.6
   grip_safety_factor: 1.5
   grip_pad_radius_m: 0.010
+  # The fingertips close 43.5 mm down the approach from the TCP (measured in the twin, where the
+  # pads meet a cube): the grasp planner puts that point over the cube's centre on a tilted approach.
+  pinch_depth_m: 0.0435
   # The Dynamixels hold a position goal and wind the tendons through compliant flexures: past the
   # contact the squeeze grows with how far the goal lies past it, full 0.65 of the span past it
   # (fitted to Table I with the simulated novice's glove, docs/assistance.md "The novice,

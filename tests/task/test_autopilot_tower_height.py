@@ -4,10 +4,11 @@ too high, and the cube was let go in the air above the tower."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from telesim_gui.core.config.registry import load_profile
-from telesim_gui.core.task.autopilot import RELEASE_GAP_M
+from telesim_gui.core.task.autopilot import RELEASE_GAP_M, RETAKES_PER_TOWER
 from telesim_gui.core.task.headless import build_autopilot
 from telesim_gui.core.task.operator_placing import SET_DOWN
 from telesim_gui.core.task.task_twin import TaskTwin
@@ -32,9 +33,10 @@ def _stand(layout, twin: TaskTwin, names: list[str]) -> None:
         twin.place_cube(name, (x, y, layout.table.top_z + layout.cube_size * (level + 0.5)))
 
 
-def _plan_cube(pilot, k: int):
-    """The steps the autopilot plans for the k-th cube of its order, its count at k."""
-    pilot._steps, pilot._step, pilot._level = [], None, k
+def _plan_cube(pilot, k: int, retakes: int = RETAKES_PER_TOWER):
+    """The steps the autopilot plans for the k-th cube of its order, its count at k (`retakes`
+    already made this round: by default all, so a cube missing from the tower is not taken again)."""
+    pilot._steps, pilot._step, pilot._level, pilot._retakes = [], None, k, retakes
     pilot._plan_next()
     moves = {s.purpose: s for s in pilot._steps if s.kind == "move" and s.purpose}
     grasp = [s for s in pilot._steps if s.kind == "move"][1]  # above the cube, then the grasp
@@ -91,3 +93,34 @@ def test_cubes_beside_the_target_or_in_the_air_are_not_the_tower(rig):
     assert pilot.standing(third) == 1
     assert pilot.standing(first) == 0  # the cube to be carried is not counted
     assert pilot.standing() == 1
+
+
+def _grasped(pilot, layout, twin, grasp) -> str:
+    """The cube whose centre the grasp's TCP stands over (nearest horizontally)."""
+    return min(pilot.order, key=lambda n: np.linalg.norm(np.asarray(twin.cube_pose(n)[0])[:2] - grasp.pose[0][:2]))
+
+
+def test_a_dropped_cube_is_taken_again_where_it_lies_before_the_next(rig):
+    layout, twin, pilot = rig
+    first, second, third = pilot.order
+    _stand(layout, twin, [first])  # the second was taken and dropped: it lies on the table
+    x, y = layout.target.xy
+    twin.place_cube(second, (x + 0.12, y + 0.05, layout.table.top_z + layout.cube_size / 2))
+    release, grasp = _plan_cube(pilot, 2, retakes=0)
+    assert _grasped(pilot, layout, twin, grasp) == second  # not the third: the paper's people re-picked
+    assert release.level == 1 and pilot._retakes == 1
+
+
+def test_a_round_ends_after_its_retakes_without_a_tower_mark(rig):
+    layout, twin, pilot = rig
+    first, second, third = pilot.order
+    _stand(layout, twin, [first, second])  # the third was dropped, and no retake is left
+    pilot._steps, pilot._step, pilot._level, pilot._retakes = [], None, 3, RETAKES_PER_TOWER
+    pilot._plan_next()
+    kinds = [(s.kind, s.mark) for s in pilot._steps]
+    assert ("reset", "") in kinds and ("mark", "tower") not in kinds
+    assert pilot._level == 0 and pilot._retakes == 0
+    _stand(layout, twin, [first, second, third])  # a full tower: marked
+    pilot._steps, pilot._level = [], 3
+    pilot._plan_next()
+    assert ("mark", "tower") in [(s.kind, s.mark) for s in pilot._steps]

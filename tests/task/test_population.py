@@ -19,7 +19,7 @@ from telesim_gui.core.task.autopilot_command import AutopilotOptions, _open_stud
 from telesim_gui.core.task.population import plan, run_population
 from telesim_gui.core.task.population_worker import run_participant
 
-MINUTES = "0.1"  # 6 simulated seconds: the first pick is at ~3 s
+MINUTES = "0.15"  # 9 simulated seconds: seed 6 picks at ~6.7 s, seed 5 not yet (another person)
 SHORT = 0.04  # where no event is needed: the participant only has to finish
 
 

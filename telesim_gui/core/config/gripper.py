@@ -43,6 +43,9 @@ class Gripper(Section):
     grip_pad_radius_m: Real | None = Field(None, gt=0, le=0.05, description="a fingertip pad's effective "
                                            "friction radius, m: how well the pads resist the twist of a "
                                            "pinch off the cube's centre (none: not modelled)")
+    pinch_depth_m: Real = Field(0.0, ge=0, le=0.3, description="how far down the approach from the TCP "
+                                "the fingertips pinch a cube, m: the grasp planner puts that point, not "
+                                "the TCP, over the cube's centre when the approach is tilted")
     # How the squeeze follows the command (docs/assistance.md, "How a grasp slips"): a force-controlled
     # gripper (Baxter's electric one) presses with its set force wherever its position goal is; the
     # T42's position-controlled servos press the fingers only as far as their goal lies past the

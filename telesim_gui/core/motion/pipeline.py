@@ -266,8 +266,10 @@ class MotionPipeline(LiveLimits):
             q_target, reason = self._ik_target(now)
             t2 = time.perf_counter()
             gripper_command = self.gripper.map(self.grip)
-            q_new, v_new, blocked = self.safety.step(self.q, self.v, q_target, gripper_command.position)
-            reason = reason or blocked
+            q_new, v_new, blocked = self.safety.step(self.q, self.v, q_target, gripper_command.position,
+                                                     self.gripper_out.position)
+            # A gripper change held by the filter is not released (below), the arm's move is.
+            reason = reason or blocked or self.safety.gripper_held
             if blocked:
                 self._count_hold(now)
         self.q, self.v = q_new, v_new

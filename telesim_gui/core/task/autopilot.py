@@ -45,6 +45,7 @@ RELEASE_GAP_M = 0.004  # how far above its resting place the cube is let go
 GRIP_CLOSE_S = 0.6
 GRIP_OPEN_S = 0.4
 BIND_GRACE_S = 0.2  # the pipeline binds on the sample after the first; allow it this long
+RETAKES_PER_TOWER = 4  # a dropped or fallen cube is taken again this many times before a reset
 HOLD_WITHIN = 0.8  # of the assist's reach: near enough to hold the assist input (assisted_grasp)
 
 
@@ -116,6 +117,7 @@ class TowerAutopilot:
         self._level = 0  # the next cube's place in the tower
         self.unplanned = 0  # cubes skipped: no path the arm could follow
         self._skipped = False
+        self._retakes = 0  # cubes taken again in this tower's round (a drop, a fall)
         self.reach: Reach | None = None  # the move under way, or the last one (for the operator)
         self.human: HumanOperator | None = None
         self.use_operator(operator)
@@ -171,10 +173,16 @@ class TowerAutopilot:
         """The steps for the next cube, planned from where it and the arm are now; after the
         last cube, the tower."""
         task, size = self.task, self.task.cube_size
+        standing = self.standing()
+        if standing < self._level and self._retakes < RETAKES_PER_TOWER:
+            # The last cube is not on the tower (dropped, or the tower fell): as the paper's
+            # people did, take it (or the fallen ones) again where it lies, on the tower as it
+            # stands; the cubes are put back only after a tower, or after that many retakes.
+            self._level, self._retakes = standing, self._retakes + 1
         if self._level == len(self.order):
-            self._level = 0
+            self._level, self._retakes = 0, 0
             # A tower with a cube left out is no tower: the cubes are put back all the same.
-            mark = [] if self._skipped else [_Step("mark", mark="tower")]
+            mark = [] if self._skipped or standing < len(self.order) else [_Step("mark", mark="tower")]
             self._skipped = False
             self._steps += [_Step("wait", seconds=1.0), *mark, _Step("reset"), _Step("wait", seconds=0.5)]
             return

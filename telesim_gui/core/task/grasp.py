@@ -88,6 +88,7 @@ class GraspAssist:
         self.held: str | None = None
         self.pinch_ratio = 0.0  # the gripper's closing ratio when the cube was taken
         self.pinch_offset_m = 0.0  # how far the held cube's centre is from the finger axis (grasp_slip.py)
+        self.pinch_depth_m = 0.0  # how far down the approach from the TCP the fingers pinched it
         self._lever = np.zeros(3)  # the pinch's lever u × r, in the TCP frame
         self._rel: tuple[np.ndarray, np.ndarray] | None = None  # cube in the TCP frame
         self._last_ratio = 0.0
@@ -213,6 +214,7 @@ class GraspAssist:
         k = len(contacts) // 2
         approach = p.multiplyTransforms((0, 0, 0), tcp_q, (0, 0, 1), (0, 0, 0, 1))[0]  # the TCP's z
         axis, at = finger_axis_pinch(tcp_p, approach, contacts[:k], contacts[k:])
+        self.pinch_depth_m = float(np.dot(np.subtract(at, tcp_p), approach))
         lever = pinch_lever(axis, at, pos)  # fixed in the hand while held: the cube rides rigidly
         self._lever = np.array(p.multiplyTransforms((0, 0, 0), inv_q, lever.tolist(), (0, 0, 0, 1))[0])
         self.pinch_offset_m = float(np.linalg.norm(lever))

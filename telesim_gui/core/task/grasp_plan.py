@@ -11,6 +11,12 @@ every waypoint and the straight moves between them — as the pipeline's tracker
 pose reachable from some seed may sit behind a joint limit from the arm's actual configuration.
 The grasp is also raised until the fingertips clear the table by FINGER_CLEARANCE_M: the safety
 filter holds any link within 5 mm of the table.
+
+The fingertips pinch `gripper.pinch_depth_m` down the approach from the TCP, so with the approach
+tilted the TCP is moved back by that depth's horizontal part: the pinch, not the TCP, comes over
+the cube's centre (the T42's fingertips, 43.5 mm down, pinched 7.5 mm beside the centre at 10°
+of tilt, and a cube pinched beside its centre is twisted by its weight: grasp_slip.py). The cube
+is set down with the same shift, so its centre lands on the tower's.
 """
 
 from __future__ import annotations
@@ -84,6 +90,7 @@ class GraspPlanner:
         self.axis = closing_axis(kin)
         self.base_xy = np.asarray(base_xy, float)
         self.fingers = sorted(set().union(*finger_links(kin.world).values())) if kin.world.profile.gripper.joints else []
+        self.pinch_depth = float(kin.world.profile.gripper.pinch_depth_m)
 
     # --- orientations -----------------------------------------------------------------------------
     def candidates(self, position, yaw: float, tilt_deg: float, near) -> list[np.ndarray]:
@@ -103,12 +110,29 @@ class GraspPlanner:
             out.append(quat_from_matrix(_frame(approach, face, self.axis)))
         return sorted(out, key=lambda q: angle_between(q, near))
 
+    def reach_tilt(self, position, yaw: float) -> float:
+        """The least of TILTS_DEG at which the IK reaches a grasp of the cube at `position` from
+        home (the pinch centred as plan() centres it); the last if none does. A cheap stand-in
+        for a full plan: IK solves only, no path."""
+        position = np.asarray(position, float)
+        for tilt in TILTS_DEG:
+            for q in self.candidates(position, yaw, tilt, np.array([0.0, 0.0, 0.0, 1.0])):
+                if self._solve(position + self.pinch_shift(q), q, self.kin.home) is not None:
+                    return tilt
+        return TILTS_DEG[-1]
+
     # --- following a path ----------------------------------------------------------------------------
     def _solve(self, position, orientation, seed) -> np.ndarray | None:
         res = self.kin.solve(position, orientation, seed=seed, iterations=60)
         if res.position_error < REACH_TOL_M and res.angle_error < REACH_TOL_RAD:
             return res.q
         return None
+
+    def pinch_shift(self, orientation) -> np.ndarray:
+        """Where the TCP goes relative to the point to pinch, horizontally, so that the fingertips
+        (on the TCP's centre line, pinch_depth down its approach) come over it."""
+        approach = quat_to_matrix(orientation)[:, 2]
+        return -self.pinch_depth * np.array([approach[0], approach[1], 0.0])
 
     def _follow(self, q, start, goal) -> np.ndarray | None:
         """q after tracking the straight move start → goal (None if the IK loses it)."""
@@ -144,7 +168,8 @@ class GraspPlanner:
         return None
 
     def _try(self, q, start, cube, grasp_q, place_centre, clearance, tilt) -> CubePlan | None:
-        q_grasp = self._solve(cube, grasp_q, q)
+        at = cube + self.pinch_shift(grasp_q)
+        q_grasp = self._solve(at, grasp_q, q)
         if q_grasp is None:
             return None
         gap = self._fingertip_gap(q_grasp)
@@ -152,11 +177,11 @@ class GraspPlanner:
         if gap + lift > FINGERTIP_MAX_OF_CUBE * self.kin.world.profile.task.cube_size:
             return None  # fingers that clear the table would only brush the cube's top
         up = np.array([0.0, 0.0, 1.0])
-        grasp = (cube + lift * up, grasp_q)
+        grasp = (at + lift * up, grasp_q)
         above = (grasp[0] + clearance * up, grasp_q)
         for turn in sorted((quat_multiply(quat_about_z(k * np.pi / 2), grasp_q) for k in range(4)),
                            key=lambda t: angle_between(t, grasp_q)):
-            place = (place_centre + lift * up, turn)
+            place = (place_centre + self.pinch_shift(turn) + lift * up, turn)
             over = (place[0] + OVER_TOWER_M * up, turn)
             # Carried at the height it will be set down from, at least: the straight move to the
             # tower must pass over the cubes already on it, not through the top one.

@@ -45,7 +45,7 @@ from telesim_gui.core.task.assist.assisted_grasp import GraspAssist
 from telesim_gui.core.task.assist.blend import BlendAssist
 from telesim_gui.core.task.assist.hand_space import HandMap, Rebind
 from telesim_gui.core.task.assist.modes import Proposal
-from telesim_gui.core.task.assist.targets import TaskTargets, grasp_lift
+from telesim_gui.core.task.assist.targets import TaskTargets, grasp_lift, grasp_tilts
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.twin.collision import CollisionModel
 from telesim_gui.core.twin.kinematics import ArmKinematics
@@ -297,7 +297,8 @@ def _helper_for(settings: Assistance, loaded: LoadedProfile, task, inputs: Assis
         planning = Planning(threaded)
         targets = TaskTargets(task, planner, lift_m=0.0)  # each approach is planned in full
         return GraspAssist(settings, targets, planning, inputs.tcp, inputs.arm_q), [planning.close, world.close]
-    return BlendAssist(settings, TaskTargets(task, planner, grasp_lift(planner, profile.task))), [world.close]
+    targets = TaskTargets(task, planner, grasp_lift(planner, profile.task), grasp_tilts(planner, profile.task))
+    return BlendAssist(settings, targets), [world.close]
 
 
 class AssistedSource(PoseSource):

@@ -12,8 +12,8 @@ Policy blending as in Dragan & Srinivasa (IJRR 2013), with their minimum-cost-to
   is always 1, so `trust` — the path's detour from going straight for the goal, `excess_m` —
   is what lowers the weight when the operator heads elsewhere;
 - the blend leans a hand only where that is safe: over its goal, or clear of what is under
-  it (`approach_m` above a cube or the tower's top there; over the bare table, the fingertips
-  0.4 of a cube's side above it). Between two safe poses (the hand's at the table, the
+  it and of what stands at the goal (`approach_m` above a cube or the tower's top there; over
+  the bare table, the fingertips 0.4 of a cube's side above it). Between two safe poses (the hand's at the table, the
   goal's above the tower) the blend of them need not be one;
 - the blend never pulls the hand down onto a goal: the goal's height is the operator's own,
   kept between the grasp (or release) height and `approach_m` above it. The twin lines the
@@ -122,7 +122,8 @@ class BlendAssist:
     def _clear(self, hand, goal) -> bool:
         """May the blend lean the hand towards `goal` (a Goal) from `hand` now? Over it
         (within OVER_OF_CUBE of a cube's side), always: lining up and turning for the descent.
-        Elsewhere only once the hand is clear of what is under it (clear_height): the
+        Elsewhere only once the hand is clear of what is under it and of what stands at the
+        goal (clear_height at both): the
         goal's approach pose is a safe pose and the hand's own is, but a pose between them need
         not be — leaned sideways straight after a grasp, the fingers still at the table met it
         (the safety filter's table plane held Baxter, 4 holds in 2 minutes), and after a place,
@@ -130,7 +131,12 @@ class BlendAssist:
         hand = np.asarray(hand, float)
         if np.linalg.norm(goal.pose[0][:2] - hand[:2]) <= OVER_OF_CUBE * self.targets.size:
             return True
-        return bool(hand[2] >= self.targets.clear_height(hand, self.settings.approach_m, goal.name))
+        # Clear of what is under the hand and of what stands at the goal: leaned towards the
+        # tower from beside it, lower than its top, a held cube is swept into the top cube
+        # (the UR3's blend collapsed 28 towers where direct control collapsed 21).
+        approach, targets = self.settings.approach_m, self.targets
+        return bool(hand[2] >= max(targets.clear_height(hand, approach, goal.name),
+                                   targets.clear_height(goal.pose[0], approach, goal.name)))
 
     def _level(self, pose: Pose, hand) -> Pose:
         """The goal at the hand's own height, kept between its own and approach_m above it."""

@@ -4,12 +4,15 @@ Read from the task twin as the operator sees it: the cubes where they are now, t
 detector counts it, the held cube where the hand carries it. Called on the thread that steps the
 task (the pipeline's), which is the only one that moves it.
 
-- A cube's **grasp pose** (blend's goals): the TCP at the cube's centre raised by the grasp's
+- A cube's **grasp pose** (blend's goals): the TCP over the cube's centre raised by the grasp's
   lift (how far above the centre the fingertips clear the table, taken from one plan of the
-  grasp planner when the targets are built), pointing down, its closing axis on one pair of the
-  cube's faces: the quarter turn nearest `near` (GraspPlanner.candidates, untilted). The four
-  are worked out again only when the cube has moved (they cost ~1 ms a cube, the loop's cycle
-  is 2 ms). The assisted_grasp mode plans each approach in full instead (assisted_grasp.py).
+  grasp planner when the targets are built), its closing axis on one pair of the cube's faces:
+  the quarter turn nearest `near` (GraspPlanner.candidates). It points down, tilted outwards as
+  the planner tilts it for a cube out of reach pointing down (the cube's tilt from its place in
+  the layout, worked out when the targets are built: `grasp_tilts`), the TCP moved back so that
+  the pinch comes over the centre (GraspPlanner.pinch_shift). The four are worked out again only
+  when the cube has moved (they cost ~1 ms a cube, the loop's cycle is 2 ms). The assisted_grasp
+  mode plans each approach in full instead (assisted_grasp.py).
 - The tower's **place pose** for the cube in the hand: the TCP pose that sets that cube, held as
   it is held now, flat on the tower's top cube (or on the target square), its faces square with
   the cube below, `PLACE_GAP_M` above its resting place. Worked out from the hold itself (the
@@ -69,8 +72,10 @@ def set_flat(cube_rotation: np.ndarray, yaw_ref: float) -> np.ndarray:
 
 
 class TaskTargets:
-    def __init__(self, task: TaskTwin, planner: GraspPlanner, lift_m: float):
+    def __init__(self, task: TaskTwin, planner: GraspPlanner, lift_m: float, tilts: dict[str, float] | None = None):
+        """`tilts`: each cube's grasp tilt (deg) by name; a cube not named is grasped untilted."""
         self.task, self.planner, self.lift_m = task, planner, float(lift_m)
+        self.tilts = dict(tilts or {})
         layout = task.physics.profile.task
         self.size, self.table_z = layout.cube_size, layout.table.top_z
         self.target_xy = np.array(layout.target.xy, float)
@@ -123,11 +128,13 @@ class TaskTargets:
         known = self._turns.get(name)
         if (known is None or np.linalg.norm(known[0] - position) > MOVED_M
                 or abs((yaw - known[1] + np.pi) % (2 * np.pi) - np.pi) > TURNED_RAD):
-            known = (position, yaw, self.planner.candidates(position, yaw, 0.0, np.array([0.0, 0.0, 0.0, 1.0])))
+            tilt = self.tilts.get(name, 0.0)
+            known = (position, yaw, self.planner.candidates(position, yaw, tilt, np.array([0.0, 0.0, 0.0, 1.0])))
             if name:
                 self._turns[name] = known
         near = np.asarray(near, float)
-        return position + self.lift_m * UP, min(known[2], key=lambda q: angle_between(q, near))
+        best = min(known[2], key=lambda q: angle_between(q, near))
+        return position + self.planner.pinch_shift(best) + self.lift_m * UP, best
 
     def place_pose(self, tcp: Pose) -> Pose | None:
         """The TCP pose that sets the held cube on the tower as it is held now (None: no cube held)."""
@@ -157,6 +164,11 @@ class TaskTargets:
             goals[name] = Goal(name, position, self.grasp_pose_of(position, orientation, reference, name))
         return goals
 
+
+
+def grasp_tilts(planner: GraspPlanner, layout) -> dict[str, float]:
+    """Each layout cube's grasp tilt (deg) where it starts: the least the IK reaches it with."""
+    return {cube.name: planner.reach_tilt(layout.cube_position(cube), cube.yaw) for cube in layout.cubes}
 
 
 def grasp_lift(planner: GraspPlanner, layout) -> float:
