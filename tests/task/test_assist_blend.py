@@ -157,3 +157,29 @@ def test_a_hand_low_over_the_table_is_leaned_only_once_it_is_over_its_goal():
         assert rig.pipeline.counters.holds == 0
     finally:
         rig.close()
+
+
+def test_a_hand_beside_the_tower_lower_than_its_top_is_not_leaned_towards_it():
+    """Leaned towards the tower from beside it, lower than its top, a held cube is swept into
+    the top cube (the UR3's blend collapsed 28 towers where direct control collapsed 21): a hand
+    clear of the bare table beside the tower is leaned only once it is clear of the tower's top."""
+    from telesim_gui.core.task.assist.targets import TOWER, Goal
+
+    rig = AssistRig("blend")
+    try:
+        layout, helper = rig.loaded.profile.task, rig.assistant.helper
+        targets, size = helper.targets, layout.cube_size
+        x, y = layout.target.xy
+        for level, name in enumerate(("front", "left")):  # a tower of two
+            rig.task.place_cube(name, (x, y, layout.table.top_z + size * (level + 0.5)))
+        top = layout.table.top_z + 1.5 * size
+        place = np.array([x, y, top + size + targets.lift_m])
+        goal = Goal(TOWER, place - [0.0, 0.0, targets.lift_m], (place, rig.home[1]))
+        tower_clear = top + targets.lift_m + helper.settings.approach_m
+        beside = np.array([x + 0.15, y, tower_clear - 0.02])  # clear of the bare table, not of the tower
+        assert beside[2] > targets.clear_height(beside, helper.settings.approach_m, TOWER)
+        assert not helper._clear(beside, goal)
+        assert helper._clear(beside + [0.0, 0.0, 0.03], goal)  # above the tower's clear height
+        assert helper._clear(np.array([x, y, top + 0.01]), goal)  # over the goal: always
+    finally:
+        rig.close()

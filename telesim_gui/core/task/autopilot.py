@@ -26,6 +26,7 @@ from telesim_gui.core.task.autopilot_assist import (
     HandOffset,
     skip_own_move,
 )
+from telesim_gui.core.task.autopilot_step import Step as _Step
 from telesim_gui.core.task.autopilot_tower import heading, standing
 from telesim_gui.core.task.grasp_plan import GraspPlanner
 from telesim_gui.core.task.operator_model import HumanOperator, OperatorModel, Reach
@@ -54,24 +55,6 @@ class Intent:
     kind: str  # pick | place | tower | reset
     t: float
     cube: str = ""
-
-
-@dataclass
-class _Step:
-    kind: str  # move | grip | wait | mark | reset | assist
-    pose: tuple[np.ndarray, np.ndarray] | None = None
-    grip: float = 0.0  # grip: the grip to end at; assist: the grip the twin leaves
-    seconds: float = 0.0
-    mark: str = ""
-    cube: str = ""
-    fallback: tuple[_Step, ...] = ()  # assist: what to do oneself if the twin does not
-    near: str = ""  # move: ends early once the assist can start for this cube (_in_reach)
-    rest: np.ndarray | None = None  # … held: once it is that near where it will rest on the tower
-    purpose: str = ""  # move: what the reach is for, told to the operator (Reach.purpose)
-    level: int = 0  # a set-down move: the tower level it sets the cube on
-    toward: np.ndarray | None = None  # a leave move: where the hand goes after it (Reach.toward)
-    room: float = 0.0  # carry-in and set-down moves: how far below the goal the held cube meets the table
-    own: bool = False  # a move left out when the twin finished the assist before it (skip_own_move)
 
 
 def _min_jerk(s: float) -> float:
