@@ -99,7 +99,6 @@ class TowerAutopilot:
         self.misses: list[tuple[float, float, float]] = []  # (t, metres, degrees) short when given up
         self._level = 0  # the next cube's place in the tower
         self.unplanned = 0  # cubes skipped: no path the arm could follow
-        self._skipped = False
         self._retakes = 0  # cubes taken again in this tower's round (a drop, a fall)
         self.reach: Reach | None = None  # the move under way, or the last one (for the operator)
         self.human: HumanOperator | None = None
@@ -164,9 +163,9 @@ class TowerAutopilot:
             self._level, self._retakes = standing, self._retakes + 1
         if self._level == len(self.order):
             self._level, self._retakes = 0, 0
-            # A tower with a cube left out is no tower: the cubes are put back all the same.
-            mark = [] if self._skipped or standing < len(self.order) else [_Step("mark", mark="tower")]
-            self._skipped = False
+            # A tower is marked only when it stands (a cube skipped or dropped left it short);
+            # the cubes are put back all the same.
+            mark = [] if standing < len(self.order) else [_Step("mark", mark="tower")]
             self._steps += [_Step("wait", seconds=1.0), *mark, _Step("reset"), _Step("wait", seconds=0.5)]
             return
         name = self.order[self._level]
@@ -179,7 +178,6 @@ class TowerAutopilot:
         plan = self.planner.plan(self.arm_q(), pos, _yaw_of(orn), place, CLEARANCE_M)
         if plan is None:
             self.unplanned += 1  # nothing the arm can follow: skip this cube, as a person might
-            self._skipped = True
             return
         way = {label: (position, orientation) for label, position, orientation in plan.waypoints}
         toward = heading(self.task, self.order, self._level, self.cube_pose)

@@ -135,8 +135,8 @@ class BlendAssist:
         # tower from beside it, lower than its top, a held cube is swept into the top cube
         # (the UR3's blend collapsed 28 towers where direct control collapsed 21).
         approach, targets = self.settings.approach_m, self.targets
-        return bool(hand[2] >= max(targets.clear_height(hand, approach, goal.name),
-                                   targets.clear_height(goal.pose[0], approach, goal.name)))
+        return bool(hand[2] >= targets.clear_height(hand, approach, goal.name)
+                    and hand[2] >= targets.clear_height(goal.pose[0], approach, goal.name))
 
     def _level(self, pose: Pose, hand) -> Pose:
         """The goal at the hand's own height, kept between its own and approach_m above it."""
