@@ -183,3 +183,45 @@ def test_a_hand_beside_the_tower_lower_than_its_top_is_not_leaned_towards_it():
         assert helper._clear(np.array([x, y, top + 0.01]), goal)  # over the goal: always
     finally:
         rig.close()
+
+
+def test_a_cube_carried_in_lower_than_the_tower_top_is_lifted_over_it_not_pushed_into_it():
+    """A held cube carried in towards a two-cube tower lower than its top (the novice's low carry,
+    which shoves the top cube off): beside the tower the blend lifts the target straight up,
+    never towards the tower; over it, it leans to the place pose (no higher than the release
+    height: the descent is theirs), the change glided at the twin's own speed rather than a leap
+    by the weight's share."""
+    from telesim_gui.core.task.assist.targets import TOWER, Goal
+
+    rig = AssistRig("blend")
+    try:
+        layout, helper = rig.loaded.profile.task, rig.assistant.helper
+        targets, size, s = helper.targets, layout.cube_size, helper.settings
+        x, y = layout.target.xy
+        for level, name in enumerate(("front", "left")):
+            rig.task.place_cube(name, (x, y, layout.table.top_z + size * (level + 0.5)))
+        top = layout.table.top_z + 2.0 * size
+        place = np.array([x, y, top + size / 2 + targets.lift_m])  # the held cube's centre on the top
+        goal = Goal(TOWER, place - [0.0, 0.0, targets.lift_m], (place, rig.home[1]))
+        targets.goals = lambda near, keep=None: {TOWER: goal}  # a cube in the hand: the one goal
+        low_z = top + targets.lift_m - 0.005  # the held cube's centre 5 mm under the tower's top
+        start, end = np.array([x + 0.25, y, low_z]), np.array([x, y, low_z])
+        dt, out = 0.002, []
+        for k in range(int(2.0 / dt)):
+            t = k * dt
+            hand = start + min(t / 1.6, 1.0) * (end - start)
+            proposal = helper.step(t, (hand, rig.home[1]), None, 0.0, False, "")
+            out.append((t, hand, proposal))
+        beside = [(h, p) for _, h, p in out if p.active and np.linalg.norm(h[:2] - goal.point[:2]) > size]
+        assert beside, "the blend never acted beside the tower"
+        assert all(np.allclose(p.pose[0][:2], h[:2]) for h, p in beside)  # not leaned sideways
+        assert max(p.pose[0][2] - h[2] for h, p in beside) > 0.5 * s.max_blend * (place[2] + s.approach_m - low_z)
+        over = [(t, h, p) for t, h, p in out if p.active and np.linalg.norm(h[:2] - goal.point[:2]) < 0.01]
+        _, hand, last = over[-1]  # over it the aim is the place pose at the height the hand allows
+        assert last.pose[0][2] == pytest.approx(hand[2] + last.weight * (place[2] - hand[2]), abs=1e-6)
+        poses = [p.pose[0] if p.active else h for _, h, p in out]
+        steps = [np.linalg.norm(b - a) for a, b in zip(poses, poses[1:], strict=False)]
+        hand_step = np.linalg.norm(end - start) / 1.6 * dt
+        assert max(steps) <= hand_step + 2 * s.speed_m_s * dt + 1e-9
+    finally:
+        rig.close()

@@ -44,7 +44,8 @@ class Assistance(Section):
                               "held cube the tower's top) must be for the assist to start (m)")
     approach_m: NonNegative = Field(0.05, le=0.2, description="assisted_grasp: how far above a cube or the tower's "
                                     "top the twin lines the gripper up before it descends; blend: the highest "
-                                    "above its goal the blend pulls the hand down to (m)")
+                                    "above its goal the blend pulls the hand down to, and how far over the "
+                                    "place pose it lifts a held cube (m)")
     speed_m_s: Positive = Field(0.15, le=0.25, description="the twin's hand speed: the approach's pace, the "
                                 "blend's pull's (m/s; the autopilot's careful operator goes 0.25)")
     turn_rad_s: Positive = Field(1.0, le=1.2, description="the twin's turning speed (rad/s)")

@@ -46,7 +46,10 @@ RELEASE_GAP_M = 0.004  # how far above its resting place the cube is let go
 GRIP_CLOSE_S = 0.6
 GRIP_OPEN_S = 0.4
 BIND_GRACE_S = 0.2  # the pipeline binds on the sample after the first; allow it this long
-RETAKES_PER_TOWER = 4  # a dropped or fallen cube is taken again this many times before a reset
+# A dropped or fallen cube is taken again this many times a tower before the cubes are put back:
+# the paper's experimenter reset them only after a tower; bounded, so that a cube lying where no
+# grasp fits cannot hold a session in one round.
+RETAKES_PER_TOWER = 8
 HOLD_WITHIN = 0.8  # of the assist's reach: near enough to hold the assist input (assisted_grasp)
 
 

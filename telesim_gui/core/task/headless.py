@@ -26,9 +26,10 @@ own rule (autopilot_assist.py).
 
 from __future__ import annotations
 
+import gc
 import time
 from collections.abc import Callable
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field
 
 from telesim_gui.core.config.registry import LoadedProfile
@@ -49,6 +50,7 @@ from telesim_gui.core.twin.kinematics import ArmKinematics
 from telesim_gui.core.twin.world import TwinWorld
 
 SAMPLE_HZ = 90.0  # the autopilot speaks as a VR tracker does
+GEN0_THRESHOLD = 50_000  # allocations between collections of the youngest generation (gc: 700)
 
 
 @dataclass
@@ -114,8 +116,9 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
         helper = _assistant(loaded, pipeline, task, pilot, assistance, run, on_assist, on_assist_state, stack)
         wall0 = time.perf_counter()
         try:
-            _drive(run, pipeline, task, pilot, seconds, speed, on_event, on_intent, on_time, should_stop, on_step,
-                   helper)
+            with _collector_eased():
+                _drive(run, pipeline, task, pilot, seconds, speed, on_event, on_intent, on_time, should_stop,
+                       on_step, helper)
         finally:
             run.wall_s = time.perf_counter() - wall0
             run.towers, run.gave_up, run.holds = pilot.towers, pilot.gave_up, pipeline.counters.holds
@@ -123,6 +126,24 @@ def run_headless(loaded: LoadedProfile, seconds: float, *, speed: float | None =
             run.unplanned = pilot.unplanned
             run.assisted, run.unassisted = pilot.assisted, pilot.unassisted
     return run
+
+
+@contextmanager
+def _collector_eased():
+    """The garbage collector out of the cycles' way while the run goes, as the live loop keeps it
+    (runner.py): what exists now (twins, pipeline, autopilot) frozen, so a full collection does
+    not walk it, and the youngest generation collected every GEN0_THRESHOLD allocations rather
+    than 700 (the loop allocates hundreds of small floats and tuples a cycle, and frees them at
+    once; its few cycles of references are still collected). ~3 % of a headless run, measured."""
+    before = gc.get_threshold()
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(GEN0_THRESHOLD, *before[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*before)
+        gc.unfreeze()
 
 
 def _assistant(loaded, pipeline, task, pilot, assistance, run, on_assist, on_state, stack) -> Callable | None:

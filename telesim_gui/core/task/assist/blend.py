@@ -15,6 +15,12 @@ Policy blending as in Dragan & Srinivasa (IJRR 2013), with their minimum-cost-to
   it and of what stands at the goal (`approach_m` above a cube or the tower's top there; over
   the bare table, the fingertips 0.4 of a cube's side above it). Between two safe poses (the hand's at the table, the
   goal's above the tower) the blend of them need not be one;
+- a cube in the hand, where it may not lean the blend lifts: its aim is straight up to
+  `approach_m` over the place pose (turned as the place asks once the hand is clear of what is
+  under it). The twin's own path to the tower goes over it; a cube carried in lower than the
+  tower's top shoves the top cube off (the novice's low carry, most of its collapses). The aim's
+  offset from the operator's target glides at `speed_m_s` (its turn at `turn_rad_s`), so going
+  from lifting to leaning over the tower does not make the target leap;
 - the blend never pulls the hand down onto a goal: the goal's height is the operator's own,
   kept between the grasp (or release) height and `approach_m` above it. The twin lines the
   hand up over the cube and turns it; the descent is the operator's (pulled down onto a cube it
@@ -45,7 +51,7 @@ import numpy as np
 from telesim_gui.core.study.protocol import Assistance
 from telesim_gui.core.task.assist.goal_predictor import GoalPredictor
 from telesim_gui.core.task.assist.modes import Proposal
-from telesim_gui.core.task.assist.targets import TaskTargets
+from telesim_gui.core.task.assist.targets import TOWER, TaskTargets
 from telesim_gui.core.twin.transforms import angle_between, quat_slerp
 
 START_WEIGHT = 0.10  # the weight the blend must be worth to start
@@ -76,6 +82,8 @@ class BlendAssist:
         self._goals: dict | None = None
         self._goals_at = -np.inf
         self._moved: set[str] = set()  # goals whose point moved half a cube at the last reading
+        self._offset: np.ndarray | None = None  # the aim less the operator's target, as glided
+        self._aim_q: np.ndarray | None = None
 
     @property
     def active(self) -> bool:
@@ -99,7 +107,7 @@ class BlendAssist:
             return self.stop(f"{self.goal} moved")
         s = self.settings
         wanted = 0.0
-        if predicted is not None and self._clear(operator_tcp[0], goals[predicted]):
+        if predicted is not None and (predicted == TOWER or self._clear(operator_tcp[0], goals[predicted])):
             trust = float(np.exp(-prediction.excess_m / s.wander_m))
             wanted = min(s.max_blend, confidence * s.gain * trust)
         if self.weight == 0.0:
@@ -107,14 +115,14 @@ class BlendAssist:
         if self.goal is None:
             return Proposal(False, goal=predicted or "", confidence=confidence)
         toward = wanted if self.goal == predicted and wanted >= STOP_WEIGHT else 0.0
-        goal = self._level(goals[self.goal].pose, operator_tcp[0])
         was = self.weight > 0.0
+        goal = self._glided(self._aim(goals[self.goal], operator_tcp), operator_tcp, dt, fresh=not was)
         self.weight = self._slewed(toward, dt, operator_tcp, goal)
         if self.weight == 0.0:
             faded, self.goal = self.goal, None
             note = f"the blend towards {faded} faded out" if was else ""
             return Proposal(False, goal=predicted or "", confidence=confidence, note=note)
-        self.goal_q = goal[1]
+        self.goal_q = goals[self.goal].pose[1]
         w = self.weight
         pose = (operator_tcp[0] + w * (goal[0] - operator_tcp[0]), quat_slerp(operator_tcp[1], goal[1], w))
         return Proposal(True, pose, None, self.goal, confidence, w, "blending" if toward > 0 else "fading")
@@ -137,6 +145,41 @@ class BlendAssist:
         approach, targets = self.settings.approach_m, self.targets
         return bool(hand[2] >= targets.clear_height(hand, approach, goal.name)
                     and hand[2] >= targets.clear_height(goal.pose[0], approach, goal.name))
+
+    def _aim(self, goal, operator_tcp: Pose) -> Pose:
+        """Where the twin would take the hand now: to the goal (levelled) where `_clear` lets it
+        lean. Otherwise, the hand empty, nowhere (the hand's own pose: a weight fading out moves
+        nothing); a cube in the hand, straight up to `approach_m` over its place pose, turning it
+        as the place asks only once the hand is clear of what is under it. A cube carried in
+        lower than the tower's top is the collapse (docs/assistance.md, "Collapses"): the twin's
+        own path to the place goes over the tower, not into it."""
+        hand = np.asarray(operator_tcp[0], float)
+        if self._clear(hand, goal):
+            return self._level(goal.pose, hand)
+        if goal.name != TOWER:  # an empty hand where it may not lean: the weight fades on the hand itself
+            return hand, np.asarray(operator_tcp[1], float)
+        top = float(goal.pose[0][2]) + self.settings.approach_m
+        clear_here = hand[2] >= self.targets.clear_height(hand, self.settings.approach_m, goal.name)
+        return np.array([hand[0], hand[1], max(hand[2], top)]), goal.pose[1] if clear_here else operator_tcp[1]
+
+    def _glided(self, aim: Pose, operator_tcp: Pose, dt: float, fresh: bool) -> Pose:
+        """The aim as the blend follows it: its offset from the operator's target changes by at
+        most `speed_m_s`, its orientation turns by at most `turn_rad_s`, so that switching
+        between lifting and leaning never makes the target leap by the weight's share of the
+        difference. An offset, not a point: the aim's height follows the operator's descent over
+        a goal at once (`_level`), and must not lag behind it."""
+        s, hand = self.settings, np.asarray(operator_tcp[0], float)
+        offset = aim[0] - hand
+        if fresh or self._offset is None:
+            self._offset, self._aim_q = offset, aim[1]
+        else:
+            change = offset - self._offset
+            norm, reach = float(np.linalg.norm(change)), s.speed_m_s * dt
+            self._offset = self._offset + (change if norm <= reach else change * (reach / norm))
+            angle = angle_between(self._aim_q, aim[1])
+            turn = s.turn_rad_s * dt
+            self._aim_q = aim[1] if angle <= turn else quat_slerp(self._aim_q, aim[1], turn / angle)
+        return hand + self._offset, self._aim_q
 
     def _level(self, pose: Pose, hand) -> Pose:
         """The goal at the hand's own height, kept between its own and approach_m above it."""
@@ -186,6 +229,7 @@ class BlendAssist:
     def stop(self, why: str) -> Proposal:
         was = self.weight > 0.0
         self.goal, self.goal_q, self.weight, self._t = None, None, 0.0, None
+        self._offset = self._aim_q = None
         self._still_since, self._last_hand = None, None
         self._goals, self._goals_at = None, -np.inf
         self.predictor.reset()  # the next engage is judged from where the hand is then
