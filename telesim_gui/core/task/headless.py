@@ -7,7 +7,7 @@ operator (with its seed) give the same commands and events, bit for bit
 (tests/task/test_headless_determinism.py), which is what lets a population (population.py) run
 its participants in other processes and a participant be run again from its seed.
 
-How fast (issue 17): 3.5–5× real time on one core of the 2-core development machine (the
+How fast (issue 17): 4–5.7× real time on one core of the 2-core development machine (the
 figures are in docs/command-line.md, autopilot, "How fast"; 2.1–2.5× before the work). It is
 the live pipeline's own code at its own rates, so the speed came from that code's cost per
 cycle, never from doing less: the 500 Hz loop works on Python floats where numpy's ~0.5 µs a
@@ -133,8 +133,9 @@ def _collector_eased():
     """The garbage collector out of the cycles' way while the run goes, as the live loop keeps it
     (runner.py): what exists now (twins, pipeline, autopilot) frozen, so a full collection does
     not walk it, and the youngest generation collected every GEN0_THRESHOLD allocations rather
-    than 700 (the loop allocates hundreds of small floats and tuples a cycle, and frees them at
-    once; its few cycles of references are still collected). ~3 % of a headless run, measured."""
+    than 700 (each cycle allocates hundreds of small tuples, lists and arrays and frees them at
+    once; its few cycles of references are still collected). Process-wide, and only the run's
+    speed depends on it: 3-6 % of a 1-minute Baxter novice's CPU time (A/B, twice each)."""
     before = gc.get_threshold()
     gc.collect()
     gc.freeze()

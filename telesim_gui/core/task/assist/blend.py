@@ -15,12 +15,13 @@ Policy blending as in Dragan & Srinivasa (IJRR 2013), with their minimum-cost-to
   it and of what stands at the goal (`approach_m` above a cube or the tower's top there; over
   the bare table, the fingertips 0.4 of a cube's side above it). Between two safe poses (the hand's at the table, the
   goal's above the tower) the blend of them need not be one;
-- a cube in the hand, where it may not lean the blend lifts: its aim is straight up to
-  `approach_m` over the place pose (turned as the place asks once the hand is clear of what is
-  under it). The twin's own path to the tower goes over it; a cube carried in lower than the
-  tower's top shoves the top cube off (the novice's low carry, most of its collapses). The aim's
-  offset from the operator's target glides at `speed_m_s` (its turn at `turn_rad_s`), so going
-  from lifting to leaning over the tower does not make the target leap;
+- a cube in the hand, where it may not lean near the tower the blend lifts: its aim rises
+  towards `approach_m` over the place pose, from nothing 3 cube sides from the tower to all of it
+  at 1.5 (a smooth ramp; unturned). The twin's own path to the tower goes over it; a cube carried
+  in lower than the tower's top shoves the top cube off (the novice's low carry, most of its
+  collapses). Not from the table: lifted at once after the grasp, the UR3's cubes slid out of
+  the T42. The aim's offset from the operator's target glides at `speed_m_s` (its turn at
+  `turn_rad_s`), so going from lifting to leaning over the tower does not make the target leap;
 - the blend never pulls the hand down onto a goal: the goal's height is the operator's own,
   kept between the grasp (or release) height and `approach_m` above it. The twin lines the
   hand up over the cube and turns it; the descent is the operator's (pulled down onto a cube it
@@ -64,6 +65,8 @@ PAUSE_S = 0.25  # … and still this long is a pause
 # The goals (cube poses read from the physics, grasp orientations) are read again this often, not
 # every sample: they cost about as much as a pipeline cycle, and cubes at rest do not move.
 GOALS_EVERY_S = 0.05
+LIFT_FROM_OF_CUBE = 3.0  # of a cube's side from the tower: a held cube carried in low starts to be lifted here …
+LIFT_FULL_OF_CUBE = 1.5  # … and is lifted all the way here, before its edge can meet the top cube's (1 side)
 
 Pose = tuple[np.ndarray, np.ndarray]
 
@@ -149,18 +152,24 @@ class BlendAssist:
     def _aim(self, goal, operator_tcp: Pose) -> Pose:
         """Where the twin would take the hand now: to the goal (levelled) where `_clear` lets it
         lean. Otherwise, the hand empty, nowhere (the hand's own pose: a weight fading out moves
-        nothing); a cube in the hand, straight up to `approach_m` over its place pose, turning it
-        as the place asks only once the hand is clear of what is under it. A cube carried in
-        lower than the tower's top is the collapse (docs/assistance.md, "Collapses"): the twin's
-        own path to the place goes over the tower, not into it."""
+        nothing); a cube in the hand, up towards `approach_m` over its place pose, unturned, by
+        a share that rises smoothly from 0 at LIFT_FROM_OF_CUBE cube sides from the tower to 1 at
+        LIFT_FULL_OF_CUBE. A cube carried in lower than the tower's top is the collapse
+        (docs/assistance.md, "Collapses"): the twin's own path to the place goes over the tower,
+        not into it. Only near it: lifted from the table at once, the UR3's cubes slid out of the
+        T42 as it rose (every grasp of ten 10-minute novices, and the expert's)."""
         hand = np.asarray(operator_tcp[0], float)
         if self._clear(hand, goal):
             return self._level(goal.pose, hand)
         if goal.name != TOWER:  # an empty hand where it may not lean: the weight fades on the hand itself
             return hand, np.asarray(operator_tcp[1], float)
+        size = self.targets.size
+        near = (LIFT_FROM_OF_CUBE * size - float(np.linalg.norm(goal.point[:2] - hand[:2]))) / (
+            (LIFT_FROM_OF_CUBE - LIFT_FULL_OF_CUBE) * size)
+        ramp = float(np.clip(near, 0.0, 1.0))
+        ramp = ramp * ramp * (3.0 - 2.0 * ramp)  # smooth at both ends: no jolt to shake the cube loose
         top = float(goal.pose[0][2]) + self.settings.approach_m
-        clear_here = hand[2] >= self.targets.clear_height(hand, self.settings.approach_m, goal.name)
-        return np.array([hand[0], hand[1], max(hand[2], top)]), goal.pose[1] if clear_here else operator_tcp[1]
+        return np.array([hand[0], hand[1], hand[2] + ramp * max(top - hand[2], 0.0)]), np.asarray(operator_tcp[1], float)
 
     def _glided(self, aim: Pose, operator_tcp: Pose, dt: float, fresh: bool) -> Pose:
         """The aim as the blend follows it: its offset from the operator's target changes by at
