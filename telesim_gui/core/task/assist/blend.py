@@ -157,7 +157,7 @@ class BlendAssist:
         LIFT_FULL_OF_CUBE. A cube carried in lower than the tower's top is the collapse
         (docs/assistance.md, "Collapses"): the twin's own path to the place goes over the tower,
         not into it. Only near it: lifted from the table at once, the UR3's cubes slid out of the
-        T42 as it rose (every grasp of ten 10-minute novices, and the expert's)."""
+        T42 as it rose (every grasp of two 10-minute UR3 novices, and the expert's)."""
         hand = np.asarray(operator_tcp[0], float)
         if self._clear(hand, goal):
             return self._level(goal.pose, hand)
