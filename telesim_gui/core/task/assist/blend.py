@@ -109,8 +109,15 @@ class BlendAssist:
         if self.goal is not None and self.goal in self._moved:  # knocked over, pushed away: not followed
             return self.stop(f"{self.goal} moved")
         s = self.settings
+        clear: dict[str, bool] = {}  # each goal's _clear at this sample, asked at most once (it reads the cubes)
+
+        def is_clear(name: str) -> bool:
+            if name not in clear:
+                clear[name] = self._clear(operator_tcp[0], goals[name])
+            return clear[name]
+
         wanted = 0.0
-        if predicted is not None and (predicted == TOWER or self._clear(operator_tcp[0], goals[predicted])):
+        if predicted is not None and (predicted == TOWER or is_clear(predicted)):
             trust = float(np.exp(-prediction.excess_m / s.wander_m))
             wanted = min(s.max_blend, confidence * s.gain * trust)
         if self.weight == 0.0:
@@ -119,7 +126,8 @@ class BlendAssist:
             return Proposal(False, goal=predicted or "", confidence=confidence)
         toward = wanted if self.goal == predicted and wanted >= STOP_WEIGHT else 0.0
         was = self.weight > 0.0
-        goal = self._glided(self._aim(goals[self.goal], operator_tcp), operator_tcp, dt, fresh=not was)
+        goal = self._glided(self._aim(goals[self.goal], operator_tcp, is_clear(self.goal)), operator_tcp, dt,
+                            fresh=not was)
         self.weight = self._slewed(toward, dt, operator_tcp, goal)
         if self.weight == 0.0:
             faded, self.goal = self.goal, None
@@ -149,9 +157,9 @@ class BlendAssist:
         return bool(hand[2] >= targets.clear_height(hand, approach, goal.name)
                     and hand[2] >= targets.clear_height(goal.pose[0], approach, goal.name))
 
-    def _aim(self, goal, operator_tcp: Pose) -> Pose:
+    def _aim(self, goal, operator_tcp: Pose, clear: bool) -> Pose:
         """Where the twin would take the hand now: to the goal (levelled) where `_clear` lets it
-        lean. Otherwise, the hand empty, nowhere (the hand's own pose: a weight fading out moves
+        lean (`clear`, as step() asked it). Otherwise, the hand empty, nowhere (the hand's own pose: a weight fading out moves
         nothing); a cube in the hand, up towards `approach_m` over its place pose, unturned, by
         a share that rises smoothly from 0 at LIFT_FROM_OF_CUBE cube sides from the tower to 1 at
         LIFT_FULL_OF_CUBE. A cube carried in lower than the tower's top is the collapse
@@ -159,7 +167,7 @@ class BlendAssist:
         not into it. Only near it: lifted from the table at once, the UR3's cubes slid out of the
         T42 as it rose (every grasp of two 10-minute UR3 novices, and the expert's)."""
         hand = np.asarray(operator_tcp[0], float)
-        if self._clear(hand, goal):
+        if clear:
             return self._level(goal.pose, hand)
         if goal.name != TOWER:  # an empty hand where it may not lean: the weight fades on the hand itself
             return hand, np.asarray(operator_tcp[1], float)
